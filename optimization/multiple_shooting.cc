@@ -1,5 +1,6 @@
 #include "optimization/multiple_shooting.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -22,7 +23,7 @@ void MultipleShootingOptions::Validate() const {
 namespace internal {
 
 void BuildShootingStructure(int nx, int nu, int num_stages, bool exact_hessian,
-                            NlpProblem* p) {
+                            NlpProblem* p, bool dense_terminal) {
   const int nz = nx + nu;
   const int n = num_stages * nz + nx;
   const int m = (num_stages + 1) * nx;
@@ -64,10 +65,11 @@ void BuildShootingStructure(int nx, int nu, int num_stages, bool exact_hessian,
           p->hessian_rows.push_back(k * nz + a);
           p->hessian_cols.push_back(k * nz + b);
         }
-    for (int i = 0; i < nx; ++i) {
-      p->hessian_rows.push_back(num_stages * nz + i);
-      p->hessian_cols.push_back(num_stages * nz + i);
-    }
+    for (int a = 0; a < nx; ++a)
+      for (int b = dense_terminal ? 0 : a; b <= a; ++b) {
+        p->hessian_rows.push_back(num_stages * nz + a);
+        p->hessian_cols.push_back(num_stages * nz + b);
+      }
   } else {
     for (int j = 0; j < n; ++j) {
       p->hessian_rows.push_back(j);
@@ -76,21 +78,34 @@ void BuildShootingStructure(int nx, int nu, int num_stages, bool exact_hessian,
   }
 }
 
-void ShiftShootingSolution(int nx, int nu, int num_stages, NlpResult* r) {
+void ShiftShootingSolution(int nx, int nu, int num_stages, NlpResult* r, double stages) {
+  if (!(stages > 0.0) || !std::isfinite(stages))
+    throw std::invalid_argument("ShiftShootingSolution: stages is " + std::to_string(stages) +
+                                "; it must be finite and > 0");
   const int nz = nx + nu;
+  // Blocks b = 0..count-1 of `size` entries at offset + b * stride become the interpolation
+  // at b + stages (clamped to the last block). Ascending b reads only blocks at or after b,
+  // which are not yet overwritten.
+  auto shift = [stages](Eigen::VectorXd& v, int offset, int count, int stride, int size) {
+    for (int b = 0; b < count; ++b) {
+      const double s = std::min(b + stages, static_cast<double>(count - 1));
+      const int j = static_cast<int>(std::floor(s));
+      const double a = s - j;
+      const int j1 = std::min(j + 1, count - 1);
+      v.segment(offset + b * stride, size) = (1.0 - a) * v.segment(offset + j * stride, size) +
+                                             a * v.segment(offset + j1 * stride, size);
+    }
+  };
   auto shift_primal = [&](Eigen::VectorXd& v) {
     if (v.size() != num_stages * nz + nx) return;
-    // Stage k <- stage k+1; u_{N-1} kept; x_N kept (so x_{N-1} and x_N both hold old x_N).
-    for (int k = 0; k + 1 < num_stages; ++k) v.segment(k * nz, nz) = v.segment((k + 1) * nz, nz);
-    v.segment((num_stages - 1) * nz, nx) = v.tail(nx);
+    shift(v, 0, num_stages + 1, nz, nx);  // states x_0..x_N
+    shift(v, nx, num_stages, nz, nu);     // inputs u_0..u_{N-1}
   };
   shift_primal(r->x);
   shift_primal(r->z_lower);
   shift_primal(r->z_upper);
-  if (r->lambda.size() == (num_stages + 1) * nx) {
-    for (int b = 0; b < num_stages; ++b)
-      r->lambda.segment(b * nx, nx) = r->lambda.segment((b + 1) * nx, nx);
-  }
+  // Dynamics multipliers: block 0 is x_0's, blocks 1..N the N defects.
+  if (r->lambda.size() == (num_stages + 1) * nx) shift(r->lambda, 0, num_stages + 1, nx, nx);
 }
 
 }  // namespace internal

@@ -34,14 +34,11 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <unsupported/Eigen/AutoDiff>
 
 #include "optimization/nlp.h"
+#include "optimization/shooting_discretization.h"
 
 namespace spinner::optimization {
-
-template <class T, int N>
-using Vector = Eigen::Matrix<T, N, 1>;
 
 enum class HessianApproximation {
   kGaussNewton,  ///< cost Hessian only (default; exact for linear dynamics)
@@ -61,11 +58,17 @@ struct MultipleShootingOptions {
 
 namespace internal {
 /// The NLP sparsity of the layout described in the file comment.
-/// `exact_hessian` lists per stage the lower triangle of its (nx+nu) block, else the diagonal.
+/// `exact_hessian` lists per stage the lower triangle of its (nx+nu) block, else the diagonal;
+/// the terminal state's Hessian is its diagonal, or with `dense_terminal` (and exact_hessian)
+/// the lower triangle of its nx block.
 void BuildShootingStructure(int nx, int nu, int num_stages, bool exact_hessian,
-                            NlpProblem* problem);
-/// Shifts a solution by one stage (stage k <- k+1, last stage repeated), in place.
-void ShiftShootingSolution(int nx, int nu, int num_stages, NlpResult* result);
+                            NlpProblem* problem, bool dense_terminal = false);
+/// Shifts a solution by `stages` stages in place (> 0, may be fractional): every stage's
+/// states and inputs (and their bound multipliers, and the dynamics multipliers) become the
+/// linear interpolation of the old ones at k + stages, held at the last stage past the end.
+/// `stages` = 1 is the classic shift (stage k <- k+1, last stage repeated).
+void ShiftShootingSolution(int nx, int nu, int num_stages, NlpResult* result,
+                           double stages = 1.0);
 }  // namespace internal
 
 template <class Model>
@@ -76,7 +79,6 @@ class MultipleShootingOcp {
   static constexpr int NZ = NX + NU;
   using StateVector = Vector<double, NX>;
   using InputVector = Vector<double, NU>;
-  using AutoDiff = Eigen::AutoDiffScalar<Vector<double, NZ>>;
 
   struct Result {
     NlpResult nlp;
@@ -86,7 +88,9 @@ class MultipleShootingOcp {
 
   explicit MultipleShootingOcp(const Model& model = Model(),
                                const MultipleShootingOptions& options = {})
-      : model_(model), options_((options.Validate(), options)), solver_(options.solver) {
+      : options_((options.Validate(), options)),
+        discretization_(model, options_.dt, options_.substeps),
+        solver_(options.solver) {
     const int n_stages = options_.num_stages;
     x_init_.setZero();
     xref_.assign(static_cast<size_t>(n_stages + 1), StateVector::Zero());
@@ -130,61 +134,21 @@ class MultipleShootingOcp {
     u_upper_ = upper;
   }
 
-  /// F(x, u): `substeps` RK4 steps over dt.
+  /// F(x, u): `substeps` RK4 steps over dt (see ShootingDiscretization).
   template <class T>
   Vector<T, NX> Discretize(const Vector<T, NX>& x, const Vector<T, NU>& u) const {
-    const double h = options_.dt / options_.substeps;
-    const T half(0.5 * h), full(h), sixth(h / 6.0), two(2.0);
-    Vector<T, NX> y = x;
-    for (int s = 0; s < options_.substeps; ++s) {
-      const Vector<T, NX> k1 = model_.template Dynamics<T>(y, u);
-      const Vector<T, NX> k2 = model_.template Dynamics<T>(Vector<T, NX>(y + half * k1), u);
-      const Vector<T, NX> k3 = model_.template Dynamics<T>(Vector<T, NX>(y + half * k2), u);
-      const Vector<T, NX> k4 = model_.template Dynamics<T>(Vector<T, NX>(y + full * k3), u);
-      y += sixth * (k1 + two * k2 + two * k3 + k4);
-    }
-    return y;
+    return discretization_.template Discretize<T>(x, u);
   }
-
   /// F(x, u) and its Jacobian [dF/dx dF/du] by forward AutoDiff.
   StateVector DiscretizeWithJacobian(const StateVector& x, const InputVector& u,
                                      Eigen::Matrix<double, NX, NZ>* jacobian) const {
-    Vector<AutoDiff, NX> xa;
-    Vector<AutoDiff, NU> ua;
-    for (int i = 0; i < NX; ++i) xa[i] = AutoDiff(x[i], NZ, i);
-    for (int i = 0; i < NU; ++i) ua[i] = AutoDiff(u[i], NZ, NX + i);
-    const Vector<AutoDiff, NX> ya = Discretize<AutoDiff>(xa, ua);
-    StateVector y;
-    for (int i = 0; i < NX; ++i) {
-      y[i] = ya[i].value();
-      jacobian->row(i) = ya[i].derivatives().transpose();
-    }
-    return y;
+    return discretization_.DiscretizeWithJacobian(x, u, jacobian);
   }
-
   /// Hessian of w^T F(x, u) with respect to (x, u), by forward-over-forward AutoDiff.
   Eigen::Matrix<double, NZ, NZ> DiscretizeWeightedHessian(const StateVector& x,
                                                           const InputVector& u,
                                                           const StateVector& w) const {
-    using Inner = AutoDiff;
-    using Outer = Eigen::AutoDiffScalar<Vector<Inner, NZ>>;
-    Vector<Outer, NX> xa;
-    Vector<Outer, NU> ua;
-    auto seed = [](double value, int i) {
-      Vector<Inner, NZ> d;
-      for (int j = 0; j < NZ; ++j) d[j] = Inner(j == i ? 1.0 : 0.0, Vector<double, NZ>::Zero());
-      return Outer(Inner(value, NZ, i), d);
-    };
-    for (int i = 0; i < NX; ++i) xa[i] = seed(x[i], i);
-    for (int i = 0; i < NU; ++i) ua[i] = seed(u[i], NX + i);
-    const Vector<Outer, NX> ya = Discretize<Outer>(xa, ua);
-    Eigen::Matrix<double, NZ, NZ> hess = Eigen::Matrix<double, NZ, NZ>::Zero();
-    for (int i = 0; i < NX; ++i) {
-      if (w[i] == 0.0) continue;
-      for (int a = 0; a < NZ; ++a)
-        hess.row(a) += w[i] * ya[i].derivatives()[a].derivatives().transpose();
-    }
-    return hess;
+    return discretization_.WeightedHessian(x, u, w);
   }
 
   /// Solves; uses the pending ShiftWarmStart() start if any, else a cold start
@@ -312,8 +276,8 @@ class MultipleShootingOcp {
     }
   }
 
-  Model model_;
   MultipleShootingOptions options_;
+  ShootingDiscretization<Model> discretization_;
   NlpSolver solver_;
   NlpProblem problem_;
   StateVector x_init_, q_, p_;

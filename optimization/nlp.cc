@@ -275,6 +275,16 @@ NlpSolver::NlpSolver(const NlpSolverOptions& options)
   o.SetNumericValue("tol", options_.tolerance);
   o.SetIntegerValue("max_iter", options_.max_iterations);
   o.SetNumericValue("max_cpu_time", options_.max_cpu_time_s);
+  auto reject = [](const std::string& name, const std::string& value) {
+    throw std::invalid_argument("NlpSolverOptions: Ipopt rejected option '" + name + "' = " +
+                                value + " (unknown name, wrong type or out of range)");
+  };
+  for (const auto& [name, value] : options_.numeric_options)
+    if (!o.SetNumericValue(name, value)) reject(name, std::to_string(value));
+  for (const auto& [name, value] : options_.integer_options)
+    if (!o.SetIntegerValue(name, value)) reject(name, std::to_string(value));
+  for (const auto& [name, value] : options_.string_options)
+    if (!o.SetStringValue(name, value)) reject(name, value);
   // An empty file name: no ipopt.opt from the working directory overrides these.
   const Ipopt::ApplicationReturnStatus s = impl_->app->Initialize(std::string());
   if (s != Ipopt::Solve_Succeeded) {
@@ -284,6 +294,14 @@ NlpSolver::NlpSolver(const NlpSolverOptions& options)
 }
 
 NlpSolver::~NlpSolver() = default;
+
+void NlpSolver::set_max_cpu_time(double seconds) {
+  if (!(seconds > 0.0) || !std::isfinite(seconds))
+    throw std::invalid_argument("NlpSolver::set_max_cpu_time: " + std::to_string(seconds) +
+                                " s; it must be finite and > 0");
+  options_.max_cpu_time_s = seconds;
+  impl_->app->Options()->SetNumericValue("max_cpu_time", seconds);
+}
 
 NlpResult NlpSolver::Solve(const NlpProblem& problem, const NlpResult* warm_start) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -25,6 +25,7 @@
 /// working directory is deliberately not read).
 
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -95,6 +96,11 @@ struct NlpSolverOptions {
   /// Barrier parameter for warm-started solves (a small value keeps the iterate near the
   /// previous solution); cold solves use Ipopt's default 0.1.
   double warm_start_mu_init = 1e-6;
+  /// Further Ipopt options by name (e.g. {"mumps_mem_percent", 5}, {"acceptable_iter", 2});
+  /// NlpSolver's constructor throws std::invalid_argument naming one Ipopt rejects.
+  std::map<std::string, double> numeric_options;
+  std::map<std::string, int> integer_options;
+  std::map<std::string, std::string> string_options;
 };
 
 /// One long-lived Ipopt application. Not thread-safe; one solver per thread.
@@ -113,6 +119,9 @@ class NlpSolver {
   /// its callback throws at) the start point, naming the quantity and the index. Solver failures are reported in
   /// the result's status, never thrown.
   NlpResult Solve(const NlpProblem& problem, const NlpResult* warm_start = nullptr);
+
+  /// Changes the CPU time limit of later solves (> 0; Ipopt `max_cpu_time`).
+  void set_max_cpu_time(double seconds);
 
   const NlpSolverOptions& get_options() const { return options_; }
 

@@ -107,6 +107,13 @@ int MultibodySpec::AddPinBody(const std::string& name, const RigidBodySpec& mass
   return num_bodies() - 1;
 }
 
+void MultibodySpec::RemoveLoadInputs(int body) {
+  if (body < 0 || body >= num_bodies())
+    throw std::out_of_range("MultibodySpec::RemoveLoadInputs: body " + std::to_string(body) +
+                            " does not exist");
+  bodies_[static_cast<size_t>(body)].load_inputs = false;
+}
+
 void MultibodySpec::set_gravity(const Eigen::Vector3d& gravity_W) {
   if (!gravity_W.allFinite()) {
     throw std::invalid_argument("MultibodySpec: gravity must be finite, got " + Fmt(gravity_W));

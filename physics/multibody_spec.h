@@ -44,6 +44,9 @@ struct BodyDescription {
   Eigen::Isometry3d X_PF = Eigen::Isometry3d::Identity();  ///< joint frame F in the parent
   Eigen::Isometry3d X_BM = Eigen::Isometry3d::Identity();  ///< joint frame M in this body
   bool ports = false;
+  /// With ports: also the force/torque inputs (false: outputs only, for a plant that
+  /// computes its own loads, like SpinnerPlant).
+  bool load_inputs = true;
 };
 
 /// Bodies in the order added (that is the state's order). Validation: mass
@@ -68,6 +71,8 @@ class MultibodySpec {
                  bool ports = false);
   /// Uniform gravity in W, m/s^2; zero means none. Default (0, 0, -9.81).
   void set_gravity(const Eigen::Vector3d& gravity_W);
+  /// Keeps `body`'s output ports but drops its force/torque inputs (see BodyDescription).
+  void RemoveLoadInputs(int body);
   void AddSimbodyHook(SimbodyHook hook);
 
   int num_bodies() const { return static_cast<int>(bodies_.size()); }

@@ -135,8 +135,10 @@ void SimbodyPlant::DeclareBodyPorts(int b) {
   const std::string in = b == 0 ? "body_" : spec_.body(b).name + "_";
   const std::string out = b == 0 ? "" : spec_.body(b).name + "_";
   BodyPorts& p = ports_[static_cast<size_t>(b)];
-  p.force = DeclareVectorInputPort(in + "force", 3).get_index();
-  p.torque = DeclareVectorInputPort(in + "torque", 3).get_index();
+  if (spec_.body(b).load_inputs) {
+    p.force = DeclareVectorInputPort(in + "force", 3).get_index();
+    p.torque = DeclareVectorInputPort(in + "torque", 3).get_index();
+  }
   using systems::OutputDependence;
   auto declare = [&](const std::string& name, int size,
                      void (SimbodyPlant::*calc)(int, const Context&, Eigen::VectorXd*) const,
@@ -176,7 +178,7 @@ void SimbodyPlant::CheckFree(int body, const char* what) const {
 const SimbodyPlant::BodyPorts& SimbodyPlant::CheckPorts(int body) const {
   CheckBody(body, "port");
   const BodyPorts& p = ports_[static_cast<size_t>(body)];
-  if (p.force < 0) {
+  if (p.pose < 0) {
     throw std::invalid_argument("SimbodyPlant '" + GetPathName() + "': body '" +
                                 spec_.body(body).name + "' was added without ports");
   }
@@ -194,10 +196,19 @@ int SimbodyPlant::body_v_start(int body) const {
 }
 
 const systems::InputPort& SimbodyPlant::get_force_input_port(int body) const {
-  return get_input_port(CheckPorts(body).force);
+  return get_input_port(CheckLoadPorts(body).force);
 }
 const systems::InputPort& SimbodyPlant::get_torque_input_port(int body) const {
-  return get_input_port(CheckPorts(body).torque);
+  return get_input_port(CheckLoadPorts(body).torque);
+}
+
+const SimbodyPlant::BodyPorts& SimbodyPlant::CheckLoadPorts(int body) const {
+  const BodyPorts& p = CheckPorts(body);
+  if (p.force < 0) {
+    throw std::invalid_argument("SimbodyPlant '" + GetPathName() + "': body '" +
+                                spec_.body(body).name + "' has no force/torque inputs");
+  }
+  return p;
 }
 const systems::OutputPort& SimbodyPlant::get_pose_output_port(int body) const {
   return get_output_port(CheckPorts(body).pose);

@@ -173,6 +173,7 @@ class SimbodyPlant : public systems::LeafSystem {
   double DoCalcConstraintError(const systems::Context& context) const final;
   void DeclareBodyPorts(int body);
   const BodyPorts& CheckPorts(int body) const;
+  const BodyPorts& CheckLoadPorts(int body) const;
   void CheckBody(int body, const char* what) const;
   void CheckFree(int body, const char* what) const;
   void CalcPose(int body, const systems::Context& context, Eigen::VectorXd* y) const;

@@ -98,7 +98,8 @@ MultibodySpec BuildSpec(const SpinnerParams& p,
   airframe.inertia_kg_m2 = J;
 
   MultibodySpec spec;
-  spec.AddFreeBody("airframe", airframe, /*ports=*/false);
+  spec.AddFreeBody("airframe", airframe, /*ports=*/true);  // outputs for the IMU
+  spec.RemoveLoadInputs(0);  // the plant computes its own loads
   for (int i = 0; i < 3; ++i) {
     spec.AddPinBody("rotor" + std::to_string(i), rotor, 0,
                     Eigen::Isometry3d(Eigen::Translation3d(Hub(p, i))));

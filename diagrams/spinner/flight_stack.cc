@@ -1,0 +1,71 @@
+#include "diagrams/spinner/flight_stack.h"
+
+#include <stdexcept>
+#include <utility>
+
+namespace spinner::diagrams {
+
+using systems::planning::TrajectorySource;
+using systems::planning::TrajectorySourceParams;
+
+FlightStackParams FlightStackParamsFor(const physics::SpinnerParams& vehicle,
+                                       double model_spin_rate_rad_s, FlightStackParams gains) {
+  systems::NmpcModelParams& m = gains.nmpc.model;
+  m.mass_kg = vehicle.mass_kg;
+  m.gravity_m_s2 = vehicle.gravity_m_s2;
+  m.inertia_kg_m2 = vehicle.inertia_kg_m2;
+  m.drag_kg_s = vehicle.drag_kg_s;
+  m.rotor_xy_m = vehicle.rotor_xy_m;
+  m.spin = vehicle.spin;
+  m.torque_coeff_m = vehicle.torque_coeff_m;
+  m.yaw_damping_n_m_s = m.YawDampingForSpinRate(model_spin_rate_rad_s);
+  gains.nmpc.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
+  gains.nmpc.min_rpm = vehicle.min_rpm;
+  gains.nmpc.max_rpm = vehicle.max_rpm;
+  gains.indi.inertia_kg_m2 = vehicle.inertia_kg_m2;
+  gains.indi.rotor_xy_m = vehicle.rotor_xy_m;
+  gains.indi.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
+  gains.indi.min_rpm = vehicle.min_rpm;
+  gains.indi.max_rpm = vehicle.max_rpm;
+  gains.flatness.mass_kg = vehicle.mass_kg;
+  gains.flatness.gravity_m_s2 = vehicle.gravity_m_s2;
+  gains.flatness.drag_kg_s = vehicle.drag_kg_s;
+  return gains;
+}
+
+FlightStack AddFlightStack(systems::DiagramBuilder* builder,
+                           std::shared_ptr<const systems::planning::Trajectory> trajectory,
+                           const FlightStackParams& params) {
+  if (builder == nullptr) throw std::invalid_argument("AddFlightStack: builder is null");
+  FlightStack stack;
+  TrajectorySourceParams source_params;
+  source_params.flatness = params.flatness;
+  source_params.horizon_steps = params.nmpc.horizon_stages;
+  source_params.horizon_dt_s = params.nmpc.stage_dt_s;
+  stack.trajectory = builder->AddNamedSystem<TrajectorySource>("trajectory", std::move(trajectory),
+                                                               source_params);
+  stack.nmpc = builder->AddNamedSystem<systems::Nmpc>("nmpc", params.nmpc);
+  builder->Connect(stack.trajectory->get_horizon_output_port(),
+                   stack.nmpc->get_reference_input_port());
+  stack.state = &stack.nmpc->get_state_input_port();
+  if (params.use_indi) {
+    stack.indi = builder->AddNamedSystem<systems::Indi>("indi", params.indi);
+    builder->Connect(stack.nmpc->get_thrusts_output_port(),
+                     stack.indi->get_thrusts_ref_input_port());
+    builder->Connect(stack.nmpc->get_wdot_ref_output_port(),
+                     stack.indi->get_wdot_ref_input_port());
+    stack.gyro = &stack.indi->get_gyro_input_port();
+    stack.rpm_meas = &stack.indi->get_rpm_meas_input_port();
+    stack.rpm_cmd = &stack.indi->get_rpm_cmd_output_port();
+  } else {
+    stack.thrust_to_rpm = builder->AddNamedSystem<systems::ThrustToRpm>(
+        "thrust_to_rpm", params.nmpc.thrust_coeff_n_per_rpm2, params.nmpc.min_rpm,
+        params.nmpc.max_rpm);
+    builder->Connect(stack.nmpc->get_thrusts_output_port(),
+                     stack.thrust_to_rpm->get_thrusts_input_port());
+    stack.rpm_cmd = &stack.thrust_to_rpm->get_rpm_cmd_output_port();
+  }
+  return stack;
+}
+
+}  // namespace spinner::diagrams

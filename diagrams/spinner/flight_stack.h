@@ -1,0 +1,65 @@
+#pragma once
+/// @file
+/// The SPINNER flight stack (DESIGN.md, "The SPINNER closed loop"): trajectory, NMPC and
+/// INDI, added to a builder by one function that the simulated and the hardware vehicle
+/// both use unchanged.
+///
+/// @code
+///   [TrajectorySource] --horizon--> [Nmpc rate_hz] --thrusts, wdot_ref--> [Indi >= 200 Hz] --> rpm_cmd
+///                                      ^ state (truth + noise, or the estimate)  ^ gyro, rpm_meas
+/// @endcode
+/// With use_indi = false (the ablation "nmpc_only") a ThrustToRpm block takes INDI's place:
+/// the NMPC's thrusts go to the motors through u = k_t rpm^2 alone, and gyro and rpm_meas
+/// are not used (their ports are null in FlightStack).
+///
+/// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"). Every output of the
+/// stack depends on discrete state only, so closing the loop through a plant whose outputs
+/// have no feedthrough makes no algebraic loop.
+
+#include <memory>
+
+#include "diagrams/diagram_builder.h"
+#include "physics/spinner_params.h"
+#include "systems/controllers/indi.h"
+#include "systems/controllers/nmpc.h"
+#include "systems/controllers/thrust_to_rpm.h"
+#include "systems/planning/flatness.h"
+#include "systems/planning/trajectory.h"
+#include "systems/planning/trajectory_source.h"
+
+namespace spinner::diagrams {
+
+struct FlightStackParams {
+  systems::NmpcParams nmpc;
+  systems::IndiParams indi;
+  systems::planning::FlatnessParams flatness;
+  bool use_indi = true;
+};
+
+/// The controllers' vehicle fields (mass, g, J, D, rotor positions and spins, k_t, k_y, rpm
+/// limits) from `vehicle` -- Eqs. 2-6, not the plant's extra effects -- and the NMPC model's
+/// yaw damping from the steady spin rate a hover test measures (nmpc_model.h).
+/// `gains` supplies everything else (rates, weights, filters).
+FlightStackParams FlightStackParamsFor(const physics::SpinnerParams& vehicle,
+                                       double model_spin_rate_rad_s,
+                                       FlightStackParams gains = {});
+
+struct FlightStack {
+  systems::planning::TrajectorySource* trajectory = nullptr;
+  systems::Nmpc* nmpc = nullptr;
+  systems::Indi* indi = nullptr;                 ///< null without INDI
+  systems::ThrustToRpm* thrust_to_rpm = nullptr; ///< null with INDI
+  // Where the vehicle connects.
+  const systems::InputPort* state = nullptr;     ///< [13] p, q_WB, v_W, w_B
+  const systems::InputPort* gyro = nullptr;      ///< [3] rad/s, B (null without INDI)
+  const systems::InputPort* rpm_meas = nullptr;  ///< [3] rev/min (null without INDI)
+  const systems::OutputPort* rpm_cmd = nullptr;  ///< [3] rev/min
+};
+
+/// Adds and wires the stack (file comment). @throws std::invalid_argument from the blocks'
+/// parameter checks, or if the NMPC's horizon and the source's disagree.
+FlightStack AddFlightStack(systems::DiagramBuilder* builder,
+                           std::shared_ptr<const systems::planning::Trajectory> trajectory,
+                           const FlightStackParams& params);
+
+}  // namespace spinner::diagrams

@@ -1,0 +1,50 @@
+#include "diagrams/spinner/simulated_vehicle.h"
+
+#include <stdexcept>
+
+namespace spinner::diagrams {
+
+systems::ImuParams SimulatedVehicleParams::BodyImuParams() {
+  systems::ImuParams p;
+  p.q_BI = Eigen::Quaterniond::Identity();
+  p.p_BI_m = Eigen::Vector3d::Zero();
+  return p;
+}
+
+SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
+                                     const SimulatedVehicleParams& params) {
+  if (builder == nullptr) throw std::invalid_argument("AddSimulatedVehicle: builder is null");
+  SimulatedVehicle v;
+  v.plant = builder->AddNamedSystem<physics::SpinnerPlant>("plant", params.vehicle);
+  v.wind = builder->AddNamedSystem<physics::WindField>("wind", params.wind, params.seed * 4 + 0);
+  systems::ImuParams imu = params.imu;
+  imu.seed = params.seed * 4 + 1;
+  imu.gravity_W = Eigen::Vector3d(0.0, 0.0, -params.vehicle.gravity_m_s2);
+  v.imu = builder->AddNamedSystem<systems::Imu>("imu", imu);
+  systems::RpmSensorParams rpm = params.rpm;
+  rpm.seed = params.seed * 4 + 2;
+  v.rpm_sensor = builder->AddNamedSystem<systems::RpmSensor>("rpm_sensor", rpm);
+  systems::StateSensorParams state = params.state;
+  state.seed = params.seed * 4 + 3;
+  v.state_sensor = builder->AddNamedSystem<systems::StateSensor>("state_sensor", state);
+
+  builder->Connect(v.plant->get_position_output_port(), v.wind->get_position_input_port());
+  builder->Connect(v.wind->get_wind_output_port(), v.plant->get_wind_input_port());
+  builder->Connect(v.plant->get_pose_output_port(), v.imu->get_pose_input_port());
+  builder->Connect(v.plant->get_velocity_output_port(), v.imu->get_velocity_input_port());
+  builder->Connect(v.plant->get_acceleration_output_port(), v.imu->get_acceleration_input_port());
+  builder->Connect(v.plant->get_rotor_rpm_output_port(), v.rpm_sensor->get_input_port(0));
+  builder->Connect(v.plant->get_state_output_port(), v.state_sensor->get_input_port(0));
+  return v;
+}
+
+void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle& vehicle,
+                        const FlightStack& stack) {
+  builder->Connect(vehicle.state_sensor->get_output_port(0), *stack.state);
+  if (stack.gyro != nullptr) builder->Connect(vehicle.imu->get_gyro_output_port(), *stack.gyro);
+  if (stack.rpm_meas != nullptr)
+    builder->Connect(vehicle.rpm_sensor->get_output_port(0), *stack.rpm_meas);
+  builder->Connect(*stack.rpm_cmd, vehicle.plant->get_rpm_cmd_input_port());
+}
+
+}  // namespace spinner::diagrams

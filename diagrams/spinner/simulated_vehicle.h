@@ -1,0 +1,60 @@
+#pragma once
+/// @file
+/// The simulated SPINNER: the plant with its air and the sensors the flight stack reads,
+/// and the one call that closes the loop through a flight stack (flight_stack.h).
+///
+/// @code
+///              +-> [WindField] --wind--+
+///              |                       v
+///   rpm_cmd -> [SpinnerPlant] --pose, velocity, acceleration--> [Imu 200 Hz, body-mounted] --> gyro
+///                   |  |
+///                   |  +--rotor_rpm--> [RpmSensor 500 Hz, 4 ms late] --> rpm_meas
+///                   +-----state-----> [StateSensor 200 Hz] --> state_measured   (truth + noise)
+/// @endcode
+/// The IMU here is the flight controller's (mounted at the CoM, axes along B), not the
+/// LiDAR's. Systems are named "plant", "wind", "imu", "rpm_sensor", "state_sensor". Every
+/// sensor output depends on discrete state only.
+
+#include <cstdint>
+
+#include "diagrams/diagram_builder.h"
+#include "diagrams/spinner/flight_stack.h"
+#include "physics/spinner_params.h"
+#include "physics/spinner_plant.h"
+#include "physics/wind_field.h"
+#include "systems/sensors/imu.h"
+#include "systems/sensors/rpm_sensor.h"
+#include "systems/sensors/state_sensor.h"
+
+namespace spinner::diagrams {
+
+struct SimulatedVehicleParams {
+  physics::SpinnerParams vehicle;
+  physics::WindFieldParams wind;  ///< still air by default
+  systems::ImuParams imu = BodyImuParams();
+  systems::RpmSensorParams rpm;
+  systems::StateSensorParams state;
+  /// Seeds every noise source (wind turbulence, IMU, RPM, state) with its own stream.
+  std::uint64_t seed = 1;
+
+  /// ImuParams defaults with the mount at the CoM along B (the FCU's IMU).
+  static systems::ImuParams BodyImuParams();
+};
+
+struct SimulatedVehicle {
+  physics::SpinnerPlant* plant = nullptr;
+  physics::WindField* wind = nullptr;
+  systems::Imu* imu = nullptr;
+  systems::RpmSensor* rpm_sensor = nullptr;
+  systems::StateSensor* state_sensor = nullptr;
+};
+
+/// Adds and wires the vehicle (file comment); rpm_cmd is left for the caller.
+SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
+                                     const SimulatedVehicleParams& params);
+
+/// Connects the stack's inputs to the vehicle's sensors and its rpm_cmd to the plant.
+void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle& vehicle,
+                        const FlightStack& stack);
+
+}  // namespace spinner::diagrams

@@ -1,0 +1,287 @@
+#include "systems/controllers/nmpc.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/LU>
+
+#include "optimization/least_squares_shooting.h"
+#include "systems/framework/state.h"
+#include "systems/planning/reference.h"
+
+namespace spinner::systems {
+
+using optimization::LeastSquaresShootingOcp;
+using Ocp = LeastSquaresShootingOcp<NmpcModel>;
+
+namespace {
+
+[[noreturn]] void Bad(const std::string& type, const std::string& field, const std::string& why,
+                      double value) {
+  std::ostringstream os;
+  os << type << ": " << field << " " << why << ", got " << value;
+  throw std::invalid_argument(os.str());
+}
+
+Eigen::Matrix3d AllocationMatrix(const NmpcModelParams& p) {
+  Eigen::Matrix3d m;
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector2d& r = p.rotor_xy_m[static_cast<size_t>(i)];
+    m.col(i) << 1.0, r.y(), -r.x();
+  }
+  return m;
+}
+
+// The plan kept in the Context: the NLP's last accepted (or shifted) solution.
+struct NmpcPlan {
+  optimization::NlpResult solution;
+  bool valid = false;
+};
+
+}  // namespace
+
+Eigen::Vector3d NmpcModelParams::HoverThrusts() const {
+  return mass_kg * gravity_m_s2 *
+         AllocationMatrix(*this).partialPivLu().solve(Eigen::Vector3d::UnitX());
+}
+
+double NmpcModelParams::YawDampingForSpinRate(double spin_rate_rad_s) const {
+  if (!(spin_rate_rad_s > 0.0) || !std::isfinite(spin_rate_rad_s))
+    Bad("NmpcModelParams", "spin rate", "must be finite and > 0", spin_rate_rad_s);
+  const Eigen::Vector3d u = HoverThrusts();
+  double tau_z = 0.0;
+  for (int i = 0; i < 3; ++i) tau_z -= torque_coeff_m * spin[i] * u[i];
+  return std::abs(tau_z) / spin_rate_rad_s;
+}
+
+void ValidateNmpcModelParams(const NmpcModelParams& p) {
+  const char* t = "NmpcModelParams";
+  auto positive = [&](const char* field, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) Bad(t, field, "must be finite and > 0", v);
+  };
+  positive("mass_kg", p.mass_kg);
+  positive("gravity_m_s2", p.gravity_m_s2);
+  for (int i = 0; i < 3; ++i) {
+    positive("inertia_kg_m2", p.inertia_kg_m2[i]);
+    if (!(p.drag_kg_s[i] >= 0.0) || !std::isfinite(p.drag_kg_s[i]))
+      Bad(t, "drag_kg_s", "must be finite and >= 0", p.drag_kg_s[i]);
+    if (std::abs(std::abs(p.spin[i]) - 1.0) > 0.0) Bad(t, "spin", "must be +1 or -1", p.spin[i]);
+    if (!p.rotor_xy_m[static_cast<size_t>(i)].allFinite())
+      Bad(t, "rotor_xy_m", "must be finite", p.rotor_xy_m[static_cast<size_t>(i)].norm());
+  }
+  positive("torque_coeff_m", p.torque_coeff_m);
+  if (!(p.yaw_damping_n_m_s >= 0.0) || !std::isfinite(p.yaw_damping_n_m_s))
+    Bad(t, "yaw_damping_n_m_s", "must be finite and >= 0", p.yaw_damping_n_m_s);
+  const double det = AllocationMatrix(p).determinant();
+  if (!(std::abs(det) > 1e-9)) Bad(t, "rotor_xy_m", "give a singular allocation (det)", det);
+}
+
+void ValidateNmpcParams(const NmpcParams& p) {
+  ValidateNmpcModelParams(p.model);
+  const char* t = "NmpcParams";
+  auto positive = [&](const char* field, double v) {
+    if (!(v > 0.0) || !std::isfinite(v)) Bad(t, field, "must be finite and > 0", v);
+  };
+  positive("rate_hz", p.rate_hz);
+  if (p.horizon_stages < 1) Bad(t, "horizon_stages", "must be >= 1", p.horizon_stages);
+  positive("stage_dt_s", p.stage_dt_s);
+  if (p.rk4_substeps < 1) Bad(t, "rk4_substeps", "must be >= 1", p.rk4_substeps);
+  if (1.0 / p.rate_hz > p.stage_dt_s * p.horizon_stages)
+    Bad(t, "rate_hz", "must give a period shorter than the horizon", p.rate_hz);
+  auto weights = [&](const char* field, const auto& w) {
+    for (int i = 0; i < w.size(); ++i)
+      if (!(w[i] >= 0.0) || !std::isfinite(w[i])) Bad(t, field, "must be finite and >= 0", w[i]);
+  };
+  weights("q_position", p.q_position);
+  weights("q_tilt", p.q_tilt);
+  weights("q_velocity", p.q_velocity);
+  weights("q_tilt_rate", p.q_tilt_rate);
+  weights("q_thrust", p.q_thrust);
+  if (!(p.terminal_weight_scale >= 0.0) || !std::isfinite(p.terminal_weight_scale))
+    Bad(t, "terminal_weight_scale", "must be finite and >= 0", p.terminal_weight_scale);
+  positive("thrust_coeff_n_per_rpm2", p.thrust_coeff_n_per_rpm2);
+  if (!(p.min_rpm >= 0.0) || !std::isfinite(p.min_rpm))
+    Bad(t, "min_rpm", "must be finite and >= 0", p.min_rpm);
+  if (!(p.max_rpm > p.min_rpm) || !std::isfinite(p.max_rpm))
+    Bad(t, "max_rpm", "must be finite and > min_rpm", p.max_rpm);
+  if (!(p.max_solve_time_s >= 0.0) || !std::isfinite(p.max_solve_time_s))
+    Bad(t, "max_solve_time_s", "must be finite and >= 0 (0: one period)", p.max_solve_time_s);
+  if (p.max_iterations < 1) Bad(t, "max_iterations", "must be >= 1", p.max_iterations);
+  positive("tolerance", p.tolerance);
+  const Eigen::Vector3d hover = p.model.HoverThrusts();
+  const double u_max = p.thrust_coeff_n_per_rpm2 * p.max_rpm * p.max_rpm;
+  if (!(hover.maxCoeff() < u_max))
+    Bad(t, "max_rpm", "is too low to hover (max rotor thrust, N)", u_max);
+}
+
+// A per-Context solver: copying makes a fresh one for the same controller (the solver's
+// internals are a cache, not state).
+struct Nmpc::Workspace {
+  explicit Workspace(const Nmpc* owner_in) : owner(owner_in), ocp(MakeOcp(owner_in->params_)) {}
+  Workspace(const Workspace& other) : Workspace(other.owner) {}
+  Workspace& operator=(const Workspace&) { return *this; }
+
+  static std::unique_ptr<Ocp> MakeOcp(const NmpcParams& p) {
+    optimization::MultipleShootingOptions o;
+    o.num_stages = p.horizon_stages;
+    o.dt = p.stage_dt_s;
+    o.substeps = p.rk4_substeps;
+    o.hessian = p.exact_hessian ? optimization::HessianApproximation::kExact
+                                : optimization::HessianApproximation::kGaussNewton;
+    o.solver.tolerance = p.tolerance;
+    o.solver.max_iterations = p.max_iterations;
+    o.solver.max_cpu_time_s = p.max_solve_time_s > 0.0 ? p.max_solve_time_s : 1.0 / p.rate_hz;
+    o.solver.numeric_options["acceptable_tol"] = 100.0 * p.tolerance;
+    o.solver.integer_options["acceptable_iter"] = 2;
+    o.solver.integer_options["mumps_mem_percent"] = 5;
+    auto ocp = std::make_unique<Ocp>(NmpcModel(p.model), o);
+    Eigen::Matrix<double, NmpcModel::NY, 1> w;
+    w << p.q_position, p.q_tilt, p.q_velocity, p.q_tilt_rate, p.q_thrust;
+    const Eigen::Matrix<double, NmpcModel::NYN, 1> w_n =
+        p.terminal_weight_scale * w.head<NmpcModel::NYN>();
+    ocp->SetWeights(w, w_n);
+    const double u_min = p.thrust_coeff_n_per_rpm2 * p.min_rpm * p.min_rpm;
+    const double u_max = p.thrust_coeff_n_per_rpm2 * p.max_rpm * p.max_rpm;
+    ocp->SetInputBounds(Eigen::Vector3d::Constant(u_min), Eigen::Vector3d::Constant(u_max));
+    return ocp;
+  }
+
+  const Nmpc* owner;
+  std::unique_ptr<Ocp> ocp;
+};
+
+Nmpc::Nmpc(const NmpcParams& params) : params_((ValidateNmpcParams(params), params)),
+                                       model_(params.model) {
+  time_limit_s_ = params_.max_solve_time_s > 0.0 ? params_.max_solve_time_s : period_s();
+  split_ = AllocationMatrix(params_.model).partialPivLu().solve(Eigen::Vector3d::UnitX());
+  u_min_ = params_.thrust_coeff_n_per_rpm2 * params_.min_rpm * params_.min_rpm;
+  u_max_ = params_.thrust_coeff_n_per_rpm2 * params_.max_rpm * params_.max_rpm;
+  DeclareVectorInputPort("state", NmpcModel::NX);
+  DeclareAbstractInputPort<planning::ReferenceHorizon>("reference");
+  Eigen::VectorXd initial = Eigen::VectorXd::Zero(6 + NmpcStats::kSize);
+  initial.head<3>() = params_.model.HoverThrusts().cwiseMax(u_min_).cwiseMin(u_max_);
+  outputs_ = DeclareDiscreteState(initial);
+  plan_ = DeclareAbstractState(NmpcPlan{});
+  workspace_ = DeclareScratch(Workspace(this));
+  DeclareVectorOutputPort("thrusts", 3, &Nmpc::CalcThrusts, OutputDependence::kStateOnly);
+  DeclareVectorOutputPort("wdot_ref", 3, &Nmpc::CalcWdot, OutputDependence::kStateOnly);
+  DeclareVectorOutputPort("stats", NmpcStats::kSize, &Nmpc::CalcStats,
+                          OutputDependence::kStateOnly);
+  DeclarePeriodicUnrestrictedUpdateEvent(period_s(), 0.0, &Nmpc::Update);
+}
+
+Nmpc::~Nmpc() = default;
+
+void Nmpc::CalcThrusts(const Context& context, Eigen::VectorXd* y) const {
+  *y = context.get_discrete_state(outputs_).head<3>();
+}
+void Nmpc::CalcWdot(const Context& context, Eigen::VectorXd* y) const {
+  *y = context.get_discrete_state(outputs_).segment<3>(3);
+}
+void Nmpc::CalcStats(const Context& context, Eigen::VectorXd* y) const {
+  *y = context.get_discrete_state(outputs_).tail<NmpcStats::kSize>();
+}
+
+std::vector<Eigen::Matrix<double, 13, 1>> Nmpc::GetPlannedStates(const Context& context) const {
+  const NmpcPlan& plan = context.get_abstract_state<NmpcPlan>(plan_);
+  std::vector<Eigen::Matrix<double, 13, 1>> out;
+  if (!plan.valid) return out;
+  constexpr int nz = NmpcModel::NX + NmpcModel::NU;
+  for (int k = 0; k <= params_.horizon_stages; ++k)
+    out.push_back(plan.solution.x.segment<NmpcModel::NX>(k * nz));
+  return out;
+}
+
+void Nmpc::Update(const Context& context, State* state) const {
+  constexpr int NX = NmpcModel::NX;
+  Eigen::VectorXd& out = state->get_mutable_discrete_state(outputs_);
+  NmpcPlan& plan = state->get_mutable_abstract_state<NmpcPlan>(plan_);
+  Ocp& ocp = *context.get_mutable_scratch<Workspace>(workspace_).ocp;
+  const int n = params_.horizon_stages;
+  const double shift_stages = period_s() / params_.stage_dt_s;
+  out[6 + NmpcStats::kSolves] += 1.0;
+
+  const auto& reference = get_reference_input_port().Eval<planning::ReferenceHorizon>(context);
+  if (static_cast<int>(reference.points.size()) != n + 1 ||
+      std::abs(reference.dt_s - params_.stage_dt_s) > 1e-12) {
+    std::ostringstream os;
+    os << "Nmpc '" << get_name() << "': the reference horizon has " << reference.points.size()
+       << " points at dt " << reference.dt_s << " s, but the controller needs " << n + 1
+       << " points at dt " << params_.stage_dt_s << " s (N = " << n << ")";
+    throw std::runtime_error(os.str());
+  }
+
+  // Fallback: the previous plan moved forward in time (or hover), counted as a failure.
+  auto fall_back = [&](int status) {
+    out[6 + NmpcStats::kFailures] += 1.0;
+    out[6 + NmpcStats::kStatus] = status;
+    out[6 + NmpcStats::kIterations] = 0.0;
+    Eigen::Vector3d u = params_.model.HoverThrusts();
+    if (plan.valid) {
+      ocp.Shift(&plan.solution, shift_stages);
+      u = plan.solution.x.segment<3>(NX);
+    }
+    return u;
+  };
+
+  Eigen::Matrix<double, NX, 1> x = get_state_input_port().Eval(context);
+  Eigen::Vector3d u0;
+  if (!x.allFinite() || x.segment<4>(3).norm() < 0.5) {
+    u0 = fall_back(-1);
+  } else {
+    Eigen::Vector4d q = x.segment<4>(3).normalized();
+    if (plan.valid && q.dot(plan.solution.x.segment<4>(3)) < 0.0) q = -q;
+    x.segment<4>(3) = q;
+    bool reference_ok = true;
+    for (int k = 0; k <= n; ++k) {
+      const planning::ReferencePoint& r = reference.points[static_cast<size_t>(k)];
+      Eigen::Matrix<double, NmpcModel::NP, 1> p;
+      p << r.position, r.attitude.w(), r.attitude.x(), r.attitude.y(), r.attitude.z(), r.velocity,
+          r.thrust_axis_rate, r.collective_thrust_n * split_;
+      if (!p.allFinite()) {
+        reference_ok = false;
+        break;
+      }
+      ocp.SetParameters(k, p);
+    }
+    if (!reference_ok) {
+      u0 = fall_back(-1);
+    } else {
+      ocp.SetInitialState(x);
+      ocp.SetInputGuess(reference.points.front().collective_thrust_n * split_);
+      if (plan.valid) ocp.Shift(&plan.solution, shift_stages);
+      // A cold solve (the first, before take-off on a real vehicle) may take longer.
+      ocp.set_max_cpu_time(plan.valid ? time_limit_s_ : kColdSolveTimeFactor * time_limit_s_);
+      const Ocp::Result result = ocp.Solve(plan.valid ? &plan.solution : nullptr);
+      out[6 + NmpcStats::kSolveMs] = result.nlp.solve_time_ms;
+      if (result.nlp.success() && result.nlp.x.allFinite()) {
+        plan.solution = result.nlp;
+        plan.valid = true;
+        u0 = result.u.front();
+        out[6 + NmpcStats::kStatus] = static_cast<double>(result.nlp.status);
+        out[6 + NmpcStats::kIterations] = result.nlp.iterations;
+        out[6 + NmpcStats::kCost] = result.nlp.objective;
+      } else {
+        // The plan was shifted already; fall_back must not shift it again.
+        out[6 + NmpcStats::kFailures] += 1.0;
+        out[6 + NmpcStats::kStatus] = static_cast<double>(result.nlp.status);
+        out[6 + NmpcStats::kIterations] = result.nlp.iterations;
+        u0 = plan.valid ? Eigen::Vector3d(plan.solution.x.segment<3>(NX))
+                        : Eigen::Vector3d(params_.model.HoverThrusts());
+      }
+    }
+  }
+  if (!u0.allFinite()) u0 = params_.model.HoverThrusts();
+  u0 = u0.cwiseMax(u_min_).cwiseMin(u_max_);
+  out.head<3>() = u0;
+  Eigen::Vector3d w = x.segment<3>(10);
+  if (!w.allFinite()) w.setZero();
+  Eigen::Vector3d wdot = model_.AngularAcceleration<double>(w, u0);
+  if (!wdot.allFinite()) wdot.setZero();
+  out.segment<3>(3) = wdot;
+}
+
+}  // namespace spinner::systems

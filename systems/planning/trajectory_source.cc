@@ -1,0 +1,52 @@
+#include "systems/planning/trajectory_source.h"
+
+#include <cmath>
+#include <cstddef>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace spinner::systems::planning {
+
+TrajectorySource::TrajectorySource(std::shared_ptr<const Trajectory> trajectory,
+                                   const TrajectorySourceParams& params)
+    : trajectory_(std::move(trajectory)), params_(params) {
+  if (trajectory_ == nullptr) throw std::invalid_argument("TrajectorySource: trajectory must not be null");
+  if (params_.horizon_steps < 1) {
+    std::ostringstream os;
+    os << "TrajectorySource: horizon_steps must be >= 1, got " << params_.horizon_steps;
+    throw std::invalid_argument(os.str());
+  }
+  if (!(std::isfinite(params_.horizon_dt_s) && params_.horizon_dt_s > 0.0)) {
+    std::ostringstream os;
+    os << "TrajectorySource: horizon_dt_s must be positive, got " << params_.horizon_dt_s;
+    throw std::invalid_argument(os.str());
+  }
+  ValidateFlatnessParams(params_.flatness);
+  DeclareVectorOutputPort("reference", 9, &TrajectorySource::CalcReference, OutputDependence::kStateOnly);
+  ReferenceHorizon model;
+  model.dt_s = params_.horizon_dt_s;
+  model.points.resize(static_cast<std::size_t>(params_.horizon_steps) + 1);
+  DeclareAbstractOutputPort("horizon", &TrajectorySource::CalcHorizon, model, OutputDependence::kStateOnly);
+}
+
+void TrajectorySource::CalcReference(const Context& context, Eigen::VectorXd* y) const {
+  const FlatOutput flat = trajectory_->Eval(context.get_time());
+  y->resize(9);  // no-op: the cached value has size 9
+  y->segment<3>(0) = flat.position;
+  y->segment<3>(3) = flat.velocity;
+  y->segment<3>(6) = flat.acceleration;
+}
+
+void TrajectorySource::CalcHorizon(const Context& context, ReferenceHorizon* horizon) const {
+  const std::size_t n = static_cast<std::size_t>(params_.horizon_steps) + 1;
+  if (horizon->points.size() != n) horizon->points.resize(n);  // never after construction
+  horizon->dt_s = params_.horizon_dt_s;
+  const double t0 = context.get_time();
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = t0 + static_cast<double>(k) * params_.horizon_dt_s;
+    horizon->points[k] = CalcReferencePoint(trajectory_->Eval(t), params_.flatness, t);
+  }
+}
+
+}  // namespace spinner::systems::planning

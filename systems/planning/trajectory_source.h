@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// TrajectorySource: the block that turns a Trajectory into what the controllers track
+/// (issue 6, item 4).
+///
+/// @code
+///                      +------------------+
+///                      |                  |---> reference [9]: p_ref m, v_ref m/s, a_ref m/s^2 (W)
+///                      | TrajectorySource |
+///                      |                  |---> horizon (abstract ReferenceHorizon):
+///                      +------------------+       N + 1 points at t + k dt, k = 0..N
+/// @endcode
+/// No inputs and no state: both outputs are functions of the context time t alone
+/// (OutputDependence::kStateOnly), cached per context as any output. At t:
+/// @code
+///   reference = [p; v; a] of trajectory.Eval(t)
+///   horizon.dt_s = dt
+///   horizon.points[k] = CalcReferencePoint(trajectory.Eval(t_k), flatness, t_k),
+///                       t_k = t + k dt (a product, not a running sum)
+/// @endcode
+/// so past either end of the trajectory the horizon holds its end point at rest (the hold
+/// of trajectory.h). The horizon's vector has its N + 1 points from construction (the
+/// port's model value); computing either output allocates nothing (tested).
+
+#include <memory>
+
+#include "systems/framework/leaf_system.h"
+#include "systems/planning/flatness.h"
+#include "systems/planning/reference.h"
+#include "systems/planning/trajectory.h"
+
+namespace spinner::systems::planning {
+
+struct TrajectorySourceParams {
+  FlatnessParams flatness;
+  int horizon_steps = 20;      ///< N: the horizon has N + 1 points
+  double horizon_dt_s = 0.05;  ///< dt between points
+};
+
+class TrajectorySource final : public LeafSystem {
+ public:
+  /// @throws std::invalid_argument "TrajectorySource: <what> ..." if trajectory is null,
+  /// horizon_steps < 1 or horizon_dt_s is not positive and finite; as ValidateFlatnessParams
+  /// for params.flatness.
+  TrajectorySource(std::shared_ptr<const Trajectory> trajectory, const TrajectorySourceParams& params = {});
+
+  const Trajectory& trajectory() const { return *trajectory_; }
+  const TrajectorySourceParams& params() const { return params_; }
+  int horizon_steps() const { return params_.horizon_steps; }
+  double horizon_dt_s() const { return params_.horizon_dt_s; }
+
+  const OutputPort& get_reference_output_port() const { return get_output_port(0); }
+  const OutputPort& get_horizon_output_port() const { return get_output_port(1); }
+
+ private:
+  void CalcReference(const Context& context, Eigen::VectorXd* y) const;
+  void CalcHorizon(const Context& context, ReferenceHorizon* horizon) const;
+
+  std::shared_ptr<const Trajectory> trajectory_;
+  TrajectorySourceParams params_;
+};
+
+}  // namespace spinner::systems::planning

@@ -1,0 +1,5 @@
+# tests/diagrams/spinner: the flight stack in closed loop with the plant.
+spinner_test(NAME spinner_assemblies_test SOURCES flight_stack_test.cc
+  DEPS spinner_diagrams_spinner spinner_simulator spinner_physics spinner_systems_primitives
+       spinner_examples_support
+       spinner_deps_sundials_simbody)

@@ -1,0 +1,104 @@
+#include "diagrams/spinner/flight_stack.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "diagrams/diagram.h"
+#include "diagrams/simulator/integrator_factory.h"
+#include "diagrams/simulator/simulator.h"
+#include "physics/spinner_plant.h"
+#include "systems/planning/hover_trajectory.h"
+#include "systems/planning/lemniscate.h"
+#include "systems/primitives/constant.h"
+
+namespace spinner::diagrams {
+namespace {
+
+using physics::SpinnerPlant;
+
+struct Flight {
+  double rms = 0, max = 0;
+  double failures = 0, solves = 0, max_solve_ms = 0;
+};
+
+// The plant flown by the stack on its true state (no sensors), from a trimmed spinning hover
+// at the trajectory's start.
+Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool use_indi,
+           double duration_s, double t_eval_from) {
+  const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
+  FlightStackParams params = FlightStackParamsFor(vehicle, 9.3);
+  params.use_indi = use_indi;
+  systems::DiagramBuilder builder;
+  auto* plant = builder.AddNamedSystem<SpinnerPlant>("plant", vehicle);
+  auto* air = builder.AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
+  builder.Connect(air->get_output_port(0), plant->get_wind_input_port());
+  const FlightStack stack = AddFlightStack(&builder, trajectory, params);
+  builder.Connect(plant->get_state_output_port(), *stack.state);
+  if (stack.gyro) {
+    // Truth: the body rates are the state's last three entries; use a Demux-free path.
+    builder.Connect(plant->get_angular_velocity_body_output_port(), *stack.gyro);
+    builder.Connect(plant->get_rotor_rpm_output_port(), *stack.rpm_meas);
+  }
+  builder.Connect(*stack.rpm_cmd, plant->get_rpm_cmd_input_port());
+  auto diagram = builder.Build();
+  systems::Simulator sim(*diagram);
+  const double spin = plant->CalcSteadyYawRate();
+  physics::SpinnerState s0;
+  s0.p_W = trajectory->Eval(0.0).position;
+  s0.w_B = Eigen::Vector3d(0, 0, spin);
+  s0.rotor_rpm = plant->CalcHoverTrimRpm(spin);
+  plant->SetSpinnerState(&diagram->GetMutableSubsystemContext(*plant, &sim.get_mutable_context()), s0);
+  systems::IntegratorConfig config;
+  config.step = 1e-3;
+  sim.set_integrator(systems::MakeIntegrator("rk4", config));
+  sim.Initialize();
+  Flight f;
+  double sum = 0;
+  int n = 0;
+  for (double t = 0.01; t <= duration_s + 1e-9; t += 0.01) {
+    sim.AdvanceTo(t);
+    const auto& c = diagram->GetSubsystemContext(*plant, sim.get_context());
+    const Eigen::Vector3d p = plant->GetSpinnerState(c).p_W;
+    const double e = (p - trajectory->Eval(t).position).norm();
+    if (t >= t_eval_from) {
+      sum += e * e;
+      ++n;
+      f.max = std::max(f.max, e);
+    }
+    const Eigen::VectorXd& stats = stack.nmpc->get_stats_output_port().Eval(
+        diagram->GetSubsystemContext(*stack.nmpc, sim.get_context()));
+    f.max_solve_ms = std::max(f.max_solve_ms, stats[systems::NmpcStats::kSolveMs]);
+    f.failures = stats[systems::NmpcStats::kFailures];
+    f.solves = stats[systems::NmpcStats::kSolves];
+    if (std::fmod(t + 1e-9, 1.0) < 0.01)
+      std::printf("t %.2f err %.3f p %.2f %.2f %.2f w_z %.2f fails %.0f\n", t, e, p.x(), p.y(), p.z(),
+                  plant->GetSpinnerState(c).w_B.z(), f.failures);
+  }
+  f.rms = std::sqrt(sum / std::max(n, 1));
+  return f;
+}
+
+TEST(FlightStackTest, HoldsHover) {
+  auto hover = std::make_shared<systems::planning::HoverTrajectory>(Eigen::Vector3d(0, 0, 1.0));
+  const Flight f = Fly(hover, true, 3.0, 0.0);
+  std::printf("hover rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms\n", f.rms, f.max,
+              f.failures, f.solves, f.max_solve_ms);
+  EXPECT_LT(f.max, 0.05);
+  EXPECT_EQ(f.failures, 0);
+}
+
+TEST(FlightStackTest, FliesALemniscateSegment) {
+  systems::planning::LemniscateParams lp;
+  auto lemniscate = std::make_shared<systems::planning::Lemniscate>(lp);
+  const Flight f = Fly(lemniscate, true, 8.0, 0.0);
+  std::printf("lemniscate rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms\n", f.rms, f.max,
+              f.failures, f.solves, f.max_solve_ms);
+  EXPECT_LT(f.rms, 0.13);
+  EXPECT_EQ(f.failures, 0);
+}
+
+}  // namespace
+}  // namespace spinner::diagrams
