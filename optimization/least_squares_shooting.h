@@ -26,7 +26,8 @@
 ///
 /// Derivatives, all by forward AutoDiff with fixed-size derivative vectors: the gradient
 /// J_r^T W r, the dynamics Jacobian blocks, and the Hessian of the Lagrangian per stage as the
-/// dense (NX+NU) lower triangle (and the terminal NX lower triangle):
+/// (NX+NU) lower triangle (and the terminal NX lower triangle) -- dense for kExact, its
+/// structural nonzeros for kGaussNewton (BuildHessianPattern):
 ///  - kGaussNewton (default): J_r^T W J_r, the generalized Gauss-Newton matrix (positive
 ///    semidefinite; residual and constraint curvature dropped);
 ///  - kExact: plus sum_i (W r)_i d2 r_i (nested AutoDiff) and the dynamics curvature
@@ -39,9 +40,11 @@
 /// Shift() moves a solution forward in time by a (fractional) number of stages.
 
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -199,10 +202,67 @@ class LeastSquaresShootingOcp {
   }
   StageVector Z(const ConstVectorRef& z, int k) const { return z.template segment<NZ>(k * NZ); }
 
+  // The entries (row, col), row >= col, of the stage and terminal Hessian blocks: all of the
+  // lower triangle for the exact Hessian; for Gauss-Newton the structural nonzeros of
+  // J_r^T J_r, found from |J_r|^T |J_r| at three pseudo-random points (z and p uniform in
+  // [-1, 1], quaternion-like blocks included: a coincidental zero at all three is
+  // measure-zero), plus the diagonal.
+  void BuildHessianPattern(bool exact) {
+    Eigen::Matrix<bool, NZ, NZ> stage = Eigen::Matrix<bool, NZ, NZ>::Constant(exact);
+    Eigen::Matrix<bool, NX, NX> terminal = Eigen::Matrix<bool, NX, NX>::Constant(exact);
+    if (!exact) {
+      std::mt19937_64 rng(0x5eed);
+      std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+      for (int trial = 0; trial < 3; ++trial) {
+        StageVector z;
+        ParameterVector p;
+        for (int i = 0; i < NZ; ++i) z[i] = uniform(rng);
+        for (int i = 0; i < NP; ++i) p[i] = uniform(rng);
+        auto stage_fn = [this, &p](const auto& zk) {
+          using T = typename std::decay_t<decltype(zk)>::Scalar;
+          return model().template StageResidual<T>(Vector<T, NX>(zk.template head<NX>()),
+                                                   Vector<T, NU>(zk.template tail<NU>()), p);
+        };
+        auto terminal_fn = [this, &p](const auto& x) {
+          using T = typename std::decay_t<decltype(x)>::Scalar;
+          return model().template TerminalResidual<T>(x, p);
+        };
+        Eigen::Matrix<double, NY, NZ> j;
+        EvalWithJacobian<NZ, NY>(stage_fn, z, &j);
+        const Eigen::Matrix<double, NZ, NZ> js = j.cwiseAbs().transpose() * j.cwiseAbs();
+        Eigen::Matrix<double, NYN, NX> jn;
+        EvalWithJacobian<NX, NYN>(terminal_fn, StateVector(z.template head<NX>()), &jn);
+        const Eigen::Matrix<double, NX, NX> jns = jn.cwiseAbs().transpose() * jn.cwiseAbs();
+        stage = stage.array() || (js.array() > 0.0);
+        terminal = terminal.array() || (jns.array() > 0.0);
+      }
+    }
+    stage_pattern_.clear();
+    terminal_pattern_.clear();
+    for (int a = 0; a < NZ; ++a)
+      for (int b = 0; b <= a; ++b)
+        if (a == b || stage(a, b)) stage_pattern_.emplace_back(a, b);
+    for (int a = 0; a < NX; ++a)
+      for (int b = 0; b <= a; ++b)
+        if (a == b || terminal(a, b)) terminal_pattern_.emplace_back(a, b);
+    problem_.hessian_rows.clear();
+    problem_.hessian_cols.clear();
+    for (int k = 0; k < num_stages(); ++k)
+      for (const auto& [a, b] : stage_pattern_) {
+        problem_.hessian_rows.push_back(k * NZ + a);
+        problem_.hessian_cols.push_back(k * NZ + b);
+      }
+    for (const auto& [a, b] : terminal_pattern_) {
+      problem_.hessian_rows.push_back(num_stages() * NZ + a);
+      problem_.hessian_cols.push_back(num_stages() * NZ + b);
+    }
+  }
+
   void BuildProblem() {
     const bool dense = options_.hessian != HessianApproximation::kQuasiNewton;
     internal::BuildShootingStructure(NX, NU, num_stages(), dense, &problem_,
                                      /*dense_terminal=*/true);
+    if (dense) BuildHessianPattern(options_.hessian == HessianApproximation::kExact);
     const int n_stages = num_stages();
     problem_.objective = [this, n_stages](const ConstVectorRef& z) {
       double f = 0.0;
@@ -263,8 +323,7 @@ class LeastSquaresShootingOcp {
           const StateVector mu = -lambda.template segment<NX>((k + 1) * NX);
           h += discretization_.WeightedHessian(X(z, k), U(z, k), mu);
         }
-        for (int a = 0; a < NZ; ++a)
-          for (int b = 0; b <= a; ++b) v[e++] = h(a, b);
+        for (const auto& [a, b] : stage_pattern_) v[e++] = h(a, b);
       }
       Eigen::Matrix<double, NYN, NX> jac_n;
       const StateVector xn = X(z, n_stages);
@@ -274,8 +333,7 @@ class LeastSquaresShootingOcp {
         const Vector<double, NYN> wr = s * w_n_.cwiseProduct(r);
         h += EvalWeightedHessian<NX, NYN>(TerminalFunction(), xn, wr);
       }
-      for (int a = 0; a < NX; ++a)
-        for (int b = 0; b <= a; ++b) v[e++] = h(a, b);
+      for (const auto& [a, b] : terminal_pattern_) v[e++] = h(a, b);
     };
   }
 
@@ -289,6 +347,7 @@ class LeastSquaresShootingOcp {
   Vector<double, NY> w_;
   Vector<double, NYN> w_n_;
   NlpResult warm_;
+  std::vector<std::pair<int, int>> stage_pattern_, terminal_pattern_;
 };
 
 }  // namespace spinner::optimization

@@ -11,7 +11,14 @@ column the x axis, by convention time `t` in seconds). Writes PNGs into OUT_DIR 
       {"file": "x.png", "csv": "a.csv", "x": "t", "y": ["col1", "col2"],
        "title": "...", "xlabel": "...", "ylabel": "...", "logx": false, "logy": false}
   with only file, csv and y required (x defaults to "t", title to the study name, labels to
-  the column names);
+  the column names); an optional "kind" says how the columns are drawn:
+  - "line" (the default when "kind" is missing): each y column against x;
+  - "xy": y lists columns in pairs [x1, y1, x2, y2, ...], each pair one trace in the plane
+    (e.g. a reference and a flown path), drawn with equal axis scaling; rows with a gap in
+    a pair are left out, so traces of different lengths can share a CSV; x is ignored;
+  - "violin": each y column is one distribution (e.g. the errors of one trial), drawn as a
+    violin with its mean as a white point and +/-1 standard deviation as a black bar; x and
+    logx are ignored, gaps left out;
 * or an entry with "series" instead of "csv"/"x"/"y": several lines, each with its own x,
   drawn with markers (e.g. a work-precision figure, error against cost, log-log):
       {"file": "wp.png", "series": [{"csv": "a.csv", "x": "rhs_evals", "y": "error",
@@ -27,7 +34,8 @@ Needs matplotlib: on Debian `apt-get install python3-matplotlib`, and run it wit
 /usr/bin/python3 (a pyenv python3 earlier on PATH will not see the Debian package).
 
 Exit status: 0 on success, 2 for a bad command line or a missing directory, 1 for bad data
-(unreadable CSV, unknown column, malformed figure entry).
+(unreadable CSV, unknown column, malformed figure entry, unknown kind, odd "xy" columns,
+a violin column with no values).
 """
 
 import argparse
@@ -49,6 +57,8 @@ UNITS = [
 
 
 MARKERS = ["o", "s", "^", "v", "D", "x", "+", "*", "P", "X", "<", ">"]
+
+KINDS = ("line", "xy", "violin")
 
 
 class DataError(Exception):
@@ -229,11 +239,18 @@ def check_figure(entry, index):
         y = [y]
     if not isinstance(y, list) or not y or not all(isinstance(c, str) for c in y):
         raise DataError(f"{where} ({entry['file']}): 'y' must be a non-empty list of column names")
-    known = {"file", "csv", "x", "y", "title", "xlabel", "ylabel", "logx", "logy"}
+    known = {"file", "kind", "csv", "x", "y", "title", "xlabel", "ylabel", "logx", "logy"}
     unknown = sorted(set(entry) - known)
     if unknown:
         raise DataError(f"{where} ({entry['file']}): unknown key '{unknown[0]}'")
-    return dict(entry, y=y)
+    kind = entry.get("kind", "line")
+    if kind not in KINDS:
+        raise DataError(f"{where} ({entry['file']}): unknown kind {kind!r} "
+                        f"(expected {', '.join(KINDS)})")
+    if kind == "xy" and len(y) % 2:
+        raise DataError(f"{where} ({entry['file']}): kind 'xy' needs y columns in pairs "
+                        f"[x1, y1, x2, y2, ...]; got {len(y)} columns")
+    return dict(entry, y=y, kind=kind)
 
 
 def plot(directory, out_dir):
@@ -263,6 +280,9 @@ def plot(directory, out_dir):
         if csv_path not in cache:
             cache[csv_path] = read_csv(csv_path)
         header, columns = cache[csv_path]
+        if fig.get("kind") in ("xy", "violin"):
+            written.append(plot_columns(plt, out_dir, study, fig, header, columns))
+            continue
         x = fig.get("x") or header[0]
         y = fig.get("y") or header[1:]
         if not y:
@@ -279,6 +299,99 @@ def plot(directory, out_dir):
              bool(fig.get("logx")), bool(fig.get("logy")))
         written.append(out_path)
     return written
+
+
+def check_columns(fig, header, columns, names):
+    for column in names:
+        if column not in columns:
+            raise DataError(f"figure {fig['file']}: no column '{column}' in {fig['csv']} "
+                            f"(columns: {', '.join(header)})")
+
+
+def shared_label(columns):
+    """An axis label for several columns: 'ref_x_m', 'flown_x_m' -> 'x [m]' (their common
+    trailing words, if those are a quantity with a unit), else as y_label()."""
+    if len(set(columns)) == 1:
+        return axis_label(columns[0])
+    first = columns[0]
+    for i, char in enumerate(first):
+        if char != "_":
+            continue
+        suffix = first[i + 1:]
+        if suffix and all(c.endswith("_" + suffix) for c in columns):
+            quantity, unit = split_unit(suffix)
+            if unit is not None and suffix != "t":
+                return f"{quantity} [{unit}]"
+            break
+    return y_label(columns)
+
+
+def trace_label(x, y):
+    """'ref_x_m', 'ref_y_m' -> 'ref'; with no common prefix 'y vs x'."""
+    prefix = os.path.commonprefix([x, y]).rstrip("_")
+    return prefix if prefix else f"{y} vs {x}"
+
+
+def plot_columns(plt, out_dir, study, fig, header, columns):
+    """An "xy" (traces in the plane) or "violin" (one distribution per column) figure."""
+    y = fig["y"]
+    check_columns(fig, header, columns, y)
+    logx = bool(fig.get("logx")) and fig["kind"] == "xy"
+    logy = bool(fig.get("logy"))
+    out_path = os.path.join(out_dir, fig["file"])
+    figure, ax = plt.subplots(figsize=(8, 4.5) if fig["kind"] == "violin" else (7, 6), dpi=120)
+    if fig["kind"] == "xy":
+        traces = 0
+        for i in range(0, len(y), 2):
+            xs, ys = [], []
+            for a, b in zip(columns[y[i]], columns[y[i + 1]]):
+                if math.isnan(a) or math.isnan(b) or (logx and a <= 0) or (logy and b <= 0):
+                    continue
+                xs.append(a)
+                ys.append(b)
+            if xs:  # a pair with no rows left is skipped
+                ax.plot(xs, ys, label=trace_label(y[i], y[i + 1]), linewidth=1.2,
+                        linestyle="-" if i // 2 < 10 else "--")
+                traces += 1
+        ax.set_aspect("equal", adjustable="datalim")
+        xlabel = fig.get("xlabel") or shared_label(y[0::2])
+        ylabel = fig.get("ylabel") or shared_label(y[1::2])
+        if traces > 1:
+            ax.legend(fontsize="small")
+    else:
+        data = []
+        for column in y:
+            values = [v for v in columns[column] if not math.isnan(v) and not (logy and v <= 0)]
+            if not values:
+                raise DataError(f"figure {fig['file']}: column '{column}' in {fig['csv']} has no "
+                                "values to draw a violin of")
+            data.append(values)
+        positions = list(range(1, len(y) + 1))
+        ax.violinplot(data, positions=positions, showextrema=False, widths=0.8)
+        means = [sum(v) / len(v) for v in data]
+        stds = [math.sqrt(sum((a - m) ** 2 for a in v) / len(v)) for v, m in zip(data, means)]
+        ax.vlines(positions, [m - s for m, s in zip(means, stds)],
+                  [m + s for m, s in zip(means, stds)], color="black", linewidth=5, zorder=2)
+        ax.scatter(positions, means, color="white", s=20, zorder=3)
+        units = {split_unit(c)[1] for c in y}
+        same = len(units) == 1
+        ax.set_xticks(positions)
+        ax.set_xticklabels([split_unit(c)[0] if same else axis_label(c) for c in y],
+                           rotation=45 if len(y) > 8 else 0)
+        xlabel = fig.get("xlabel") or ""
+        ylabel = fig.get("ylabel") or y_label(y)
+    ax.set_title(fig.get("title") or study)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if logx:
+        ax.set_xscale("log")
+    if logy:
+        ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    figure.tight_layout()
+    figure.savefig(out_path)
+    plt.close(figure)
+    return out_path
 
 
 def load_csv(directory, name, cache):

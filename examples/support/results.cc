@@ -138,10 +138,23 @@ void Results::AddFigure(const FigureSpec& figure) {
     throw std::invalid_argument("figure file '" + figure.file +
                                 "' must be a plain file name ending in .png");
   }
-  if (figure.csv.empty() || figure.x.empty() || figure.y.empty()) {
-    throw std::invalid_argument("figure '" + figure.file + "' needs a csv, an x and y columns");
+  if (figure.kind != "line" && figure.kind != "xy" && figure.kind != "violin") {
+    throw std::invalid_argument("figure '" + figure.file + "': unknown kind '" + figure.kind +
+                                "' (expected line, xy or violin)");
   }
-  Json entry = {{"file", figure.file}, {"csv", figure.csv}, {"x", figure.x}, {"y", figure.y}};
+  const bool line = figure.kind == "line";
+  if (figure.csv.empty() || (line && figure.x.empty()) || figure.y.empty()) {
+    throw std::invalid_argument("figure '" + figure.file + "' needs a csv" +
+                                (line ? ", an x" : "") + " and y columns");
+  }
+  if (figure.kind == "xy" && figure.y.size() % 2 != 0) {
+    throw std::invalid_argument("figure '" + figure.file +
+                                "': kind 'xy' needs y columns in pairs [x1, y1, x2, y2, ...]; "
+                                "got " + std::to_string(figure.y.size()) + " columns");
+  }
+  Json entry = {{"file", figure.file}, {"kind", figure.kind}, {"csv", figure.csv}};
+  if (!figure.x.empty()) entry["x"] = figure.x;
+  entry["y"] = figure.y;
   if (!figure.title.empty()) entry["title"] = figure.title;
   if (!figure.xlabel.empty()) entry["xlabel"] = figure.xlabel;
   if (!figure.ylabel.empty()) entry["ylabel"] = figure.ylabel;

@@ -33,16 +33,27 @@
 namespace spinner::examples {
 
 /// One entry of `figures`; see tools/plot_study.py.
+///
+/// `kind` says how the columns are drawn:
+/// * "line" (the default): each y column against the x column;
+/// * "xy": y lists columns in pairs [x1, y1, x2, y2, ...]; each pair is one trace in the plane
+///   (e.g. a reference and a flown path), drawn with equal axis scaling. Rows with NaN (an empty
+///   cell) in a pair are skipped, so traces of different lengths can share a CSV. x is ignored;
+/// * "violin": each y column is one distribution (e.g. the error of one trial), drawn as a
+///   violin with the mean as a white point and +/-1 standard deviation as a black bar. x is
+///   ignored; NaN values are skipped.
+/// A results.json figure entry without "kind" is a "line" figure.
 struct FigureSpec {
   std::string file;            ///< output name, `*.png`, written next to results.json
   std::string csv;             ///< data file in the same directory
-  std::string x = "t";         ///< x column
-  std::vector<std::string> y;  ///< y columns (at least one)
+  std::string x = "t";         ///< x column ("line" only; ignored by "xy" and "violin")
+  std::vector<std::string> y;  ///< y columns (at least one; "xy": an even number, in pairs)
   std::string title;           ///< "" -> the study name
   std::string xlabel;          ///< "" -> the x column name
   std::string ylabel;          ///< "" -> the y column name(s)
   bool logx = false;
   bool logy = false;
+  std::string kind = "line";   ///< "line", "xy" or "violin"; see above
 };
 
 class Results {
@@ -76,8 +87,9 @@ class Results {
   void Append(std::string_view path, double value);
   void Append(std::string_view path, const Results& object);
 
-  /// Appends to `figures`. @throws std::invalid_argument if file is not a plain `*.png` name,
-  /// or csv, x or y is empty.
+  /// Appends to `figures`. @throws std::invalid_argument naming the figure's file if file is
+  /// not a plain `*.png` name, csv or y is empty, x is empty for a "line" figure, kind is not
+  /// "line", "xy" or "violin", or an "xy" figure has an odd number of y columns.
   void AddFigure(const FigureSpec& figure);
 
   bool Has(std::string_view path) const;

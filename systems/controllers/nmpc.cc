@@ -86,6 +86,8 @@ void ValidateNmpcParams(const NmpcParams& p) {
     if (!(v > 0.0) || !std::isfinite(v)) Bad(t, field, "must be finite and > 0", v);
   };
   positive("rate_hz", p.rate_hz);
+  if (!(p.start_offset_s >= 0.0) || !std::isfinite(p.start_offset_s))
+    Bad(t, "start_offset_s", "must be finite and >= 0", p.start_offset_s);
   if (p.horizon_stages < 1) Bad(t, "horizon_stages", "must be >= 1", p.horizon_stages);
   positive("stage_dt_s", p.stage_dt_s);
   if (p.rk4_substeps < 1) Bad(t, "rk4_substeps", "must be >= 1", p.rk4_substeps);
@@ -170,7 +172,7 @@ Nmpc::Nmpc(const NmpcParams& params) : params_((ValidateNmpcParams(params), para
   DeclareVectorOutputPort("wdot_ref", 3, &Nmpc::CalcWdot, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("stats", NmpcStats::kSize, &Nmpc::CalcStats,
                           OutputDependence::kStateOnly);
-  DeclarePeriodicUnrestrictedUpdateEvent(period_s(), 0.0, &Nmpc::Update);
+  DeclarePeriodicUnrestrictedUpdateEvent(period_s(), params_.start_offset_s, &Nmpc::Update);
 }
 
 Nmpc::~Nmpc() = default;

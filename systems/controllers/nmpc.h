@@ -13,7 +13,7 @@
 /// The outputs hold the last update's values (discrete state only, no feedthrough). Before
 /// the first update: hover thrusts, zero wdot_ref, zero stats.
 ///
-/// Every period 1 / rate_hz (a periodic unrestricted update at t_k = k / rate_hz):
+/// Every period 1 / rate_hz (a periodic unrestricted update at t_k = start_offset_s + k / rate_hz):
 /// @code
 ///   x = state; if not finite or |q| < 0.5: hold outputs, ++failures, status = -1; done.
 ///   q <- q / |q|, sign chosen to match the previous plan's x_0 (the cost is sign-free; the
@@ -57,6 +57,10 @@ class State;
 struct NmpcParams {
   NmpcModelParams model;
   double rate_hz = 100.0;       ///< solves per second
+  /// The first solve's time (updates at start_offset_s + k / rate_hz): e.g. one sample after a
+  /// state source that takes its first sample at t = 0, so that the NMPC never reads the
+  /// source's empty output.
+  double start_offset_s = 0.0;
   int horizon_stages = 20;      ///< N (paper)
   double stage_dt_s = 0.05;     ///< dt (paper)
   int rk4_substeps = 1;         ///< RK4 steps per stage

@@ -13,3 +13,7 @@ add_dependencies(examples_plates_test spinner-plates)
 spinner_test(NAME examples_fov_test SOURCES fov_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_fov_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_fov_test spinner-fov)
+# spinner-track, one lap (issue 6): the tracking regression guard.
+spinner_test(NAME examples_track_test SOURCES track_test.cc DEPS nlohmann_json::nlohmann_json)
+target_compile_definitions(examples_track_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(examples_track_test spinner-track)

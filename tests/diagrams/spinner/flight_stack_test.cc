@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <cstdio>
 #include <memory>
 
@@ -21,7 +23,7 @@ using physics::SpinnerPlant;
 
 struct Flight {
   double rms = 0, max = 0;
-  double failures = 0, solves = 0, max_solve_ms = 0;
+  double failures = 0, solves = 0, max_solve_ms = 0, median_solve_ms = 0;
 };
 
 // The plant flown by the stack on its true state (no sensors), from a trimmed spinning hover
@@ -31,6 +33,8 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
   FlightStackParams params = FlightStackParamsFor(vehicle, 9.3);
   params.use_indi = use_indi;
+  // No timing in tests: a loaded machine must not turn a slow solve into a fallback.
+  params.nmpc.max_solve_time_s = 1.0;
   systems::DiagramBuilder builder;
   auto* plant = builder.AddNamedSystem<SpinnerPlant>("plant", vehicle);
   auto* air = builder.AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
@@ -56,6 +60,7 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
   sim.set_integrator(systems::MakeIntegrator("rk4", config));
   sim.Initialize();
   Flight f;
+  std::vector<double> ms;
   double sum = 0;
   int n = 0;
   for (double t = 0.01; t <= duration_s + 1e-9; t += 0.01) {
@@ -71,6 +76,7 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
     const Eigen::VectorXd& stats = stack.nmpc->get_stats_output_port().Eval(
         diagram->GetSubsystemContext(*stack.nmpc, sim.get_context()));
     f.max_solve_ms = std::max(f.max_solve_ms, stats[systems::NmpcStats::kSolveMs]);
+    ms.push_back(stats[systems::NmpcStats::kSolveMs]);
     f.failures = stats[systems::NmpcStats::kFailures];
     f.solves = stats[systems::NmpcStats::kSolves];
     if (std::fmod(t + 1e-9, 1.0) < 0.01)
@@ -78,6 +84,8 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
                   plant->GetSpinnerState(c).w_B.z(), f.failures);
   }
   f.rms = std::sqrt(sum / std::max(n, 1));
+  std::sort(ms.begin(), ms.end());
+  f.median_solve_ms = ms[ms.size() / 2];
   return f;
 }
 
@@ -94,8 +102,8 @@ TEST(FlightStackTest, FliesALemniscateSegment) {
   systems::planning::LemniscateParams lp;
   auto lemniscate = std::make_shared<systems::planning::Lemniscate>(lp);
   const Flight f = Fly(lemniscate, true, 8.0, 0.0);
-  std::printf("lemniscate rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms\n", f.rms, f.max,
-              f.failures, f.solves, f.max_solve_ms);
+  std::printf("lemniscate rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms median %.2f\n", f.rms, f.max,
+              f.failures, f.solves, f.max_solve_ms, f.median_solve_ms);
   EXPECT_LT(f.rms, 0.13);
   EXPECT_EQ(f.failures, 0);
 }

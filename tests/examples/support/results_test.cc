@@ -139,6 +139,54 @@ TEST(ResultsTest, Figures) {
   f.file = "x.png";
   f.y.clear();
   EXPECT_THROW(r.AddFigure(f), std::invalid_argument);
+  EXPECT_EQ(figures.size(), 2u);  // the failed calls added nothing
+}
+
+TEST(ResultsTest, FigureKinds) {
+  Results r;
+  FigureSpec line;
+  line.file = "line.png";
+  line.csv = "a.csv";
+  line.y = {"v"};
+  r.AddFigure(line);
+  FigureSpec xy;
+  xy.file = "paths.png";
+  xy.csv = "paths.csv";
+  xy.kind = "xy";
+  xy.x.clear();  // ignored by "xy", so it may be empty
+  xy.y = {"ref_x_m", "ref_y_m", "flown_x_m", "flown_y_m"};
+  r.AddFigure(xy);
+  FigureSpec violin;
+  violin.file = "errors.png";
+  violin.csv = "errors.csv";
+  violin.kind = "violin";
+  violin.y = {"trial_1_m", "trial_2_m", "trial_3_m"};  // any number of columns
+  r.AddFigure(violin);
+  const auto& figures = r.json()["figures"];
+  ASSERT_EQ(figures.size(), 3u);
+  EXPECT_EQ(figures[0]["kind"], "line");
+  EXPECT_EQ(figures[0]["x"], "t");
+  EXPECT_EQ(figures[1]["kind"], "xy");
+  EXPECT_FALSE(figures[1].contains("x"));
+  EXPECT_EQ(figures[1]["y"].size(), 4u);
+  EXPECT_EQ(figures[2]["kind"], "violin");
+  EXPECT_EQ(figures[2]["y"][2], "trial_3_m");
+
+  xy.file = "odd.png";
+  xy.y = {"ref_x_m", "ref_y_m", "flown_x_m"};
+  EXPECT_EQ(ErrorOf([&] { r.AddFigure(xy); }),
+            "figure 'odd.png': kind 'xy' needs y columns in pairs [x1, y1, x2, y2, ...]; "
+            "got 3 columns");
+  line.file = "scatter.png";
+  line.kind = "scatter";
+  EXPECT_EQ(ErrorOf([&] { r.AddFigure(line); }),
+            "figure 'scatter.png': unknown kind 'scatter' (expected line, xy or violin)");
+  EXPECT_THROW(r.AddFigure(line), std::invalid_argument);
+  line.kind = "line";
+  line.x.clear();  // a line figure still needs its x column
+  EXPECT_EQ(ErrorOf([&] { r.AddFigure(line); }),
+            "figure 'scatter.png' needs a csv, an x and y columns");
+  EXPECT_EQ(figures.size(), 3u);
 }
 
 TEST(ResultsTest, CopiesAreIndependentAndWriteErrorsNameTheFile) {
