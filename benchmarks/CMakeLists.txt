@@ -10,3 +10,7 @@ spinner_executable(NAME bench_lidar SOURCES bench_lidar.cc
 # MINCO minimum-jerk and minimum-snap solve time per piece (issue 6, item 4).
 spinner_executable(NAME bench_minco SOURCES bench_minco.cc
   DEPS spinner_optimization benchmark::benchmark)
+# NMPC solve time at N = 20 in the closed-loop lemniscate, Gauss-Newton and exact Hessian (issue 6).
+spinner_executable(NAME bench_nmpc SOURCES bench_nmpc.cc
+  DEPS spinner_diagrams_spinner spinner_simulator spinner_physics spinner_systems_primitives
+       spinner_examples_support spinner_deps_sundials_simbody benchmark::benchmark)

@@ -11,6 +11,11 @@ spinner_executable(NAME spinner-plates SOURCES plates.cc
 # The field of view, static and spinning (issue 5).
 spinner_executable(NAME spinner-fov SOURCES fov.cc
   DEPS spinner_examples_support spinner_systems_sensors spinner_simulator spinner_diagrams spinner_physics)
+# The gust (anti-disturbance) study (issue 6).
+spinner_executable(NAME spinner-gust SOURCES gust.cc
+  DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_sensors spinner_simulator
+       spinner_diagrams spinner_systems_primitives spinner_systems_controllers spinner_physics
+       spinner_deps_sundials_simbody)
 # Lemniscate tracking, three trials and the INDI ablation (issue 6): the README's main example.
 spinner_executable(NAME spinner-track SOURCES track.cc
   DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_sensors spinner_simulator

@@ -97,6 +97,8 @@ class LeastSquaresShootingOcp {
   const MultipleShootingOptions& options() const { return options_; }
   const NlpProblem& problem() const { return problem_; }
   const Model& model() const { return discretization_.model(); }
+  /// For model parameters that change between solves (e.g. a measured disturbance).
+  Model& mutable_model() { return discretization_.mutable_model(); }
   const ShootingDiscretization<Model>& discretization() const { return discretization_; }
 
   void SetInitialState(const StateVector& x_init) {

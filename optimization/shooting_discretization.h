@@ -73,6 +73,8 @@ class ShootingDiscretization {
       : model_(model), dt_(dt), substeps_(substeps) {}
 
   const Model& model() const { return model_; }
+  /// For model parameters that change between solves (e.g. a measured disturbance).
+  Model& mutable_model() { return model_; }
   double dt() const { return dt_; }
 
   template <class T>

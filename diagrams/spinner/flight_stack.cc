@@ -3,6 +3,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include "systems/primitives/constant.h"
+#include "systems/primitives/pass_through.h"
+
 namespace spinner::diagrams {
 
 using systems::planning::TrajectorySource;
@@ -27,6 +30,9 @@ FlightStackParams FlightStackParamsFor(const physics::SpinnerParams& vehicle,
   gains.indi.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
   gains.indi.min_rpm = vehicle.min_rpm;
   gains.indi.max_rpm = vehicle.max_rpm;
+  gains.disturbance.mass_kg = vehicle.mass_kg;
+  gains.disturbance.drag_kg_s = vehicle.drag_kg_s;
+  gains.disturbance.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
   gains.flatness.mass_kg = vehicle.mass_kg;
   gains.flatness.gravity_m_s2 = vehicle.gravity_m_s2;
   gains.flatness.drag_kg_s = vehicle.drag_kg_s;
@@ -47,16 +53,35 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
   stack.nmpc = builder->AddNamedSystem<systems::Nmpc>("nmpc", params.nmpc);
   builder->Connect(stack.trajectory->get_horizon_output_port(),
                    stack.nmpc->get_reference_input_port());
-  stack.state = &stack.nmpc->get_state_input_port();
+  auto* state_in = builder->AddNamedSystem<systems::PassThrough>("state_in", 13);
+  auto* rpm_in = builder->AddNamedSystem<systems::PassThrough>("rpm_in", 3);
+  builder->Connect(state_in->get_output_port(0), stack.nmpc->get_state_input_port());
+  stack.state = &state_in->get_input_port(0);
+  bool rpm_used = false;
+  if (params.use_disturbance_observer) {
+    stack.disturbance = builder->AddNamedSystem<systems::DisturbanceObserver>(
+        "disturbance_observer", params.disturbance);
+    builder->Connect(state_in->get_output_port(0), stack.disturbance->get_state_input_port());
+    builder->Connect(rpm_in->get_output_port(0), stack.disturbance->get_rpm_meas_input_port());
+    builder->Connect(stack.disturbance->get_disturbance_output_port(),
+                     stack.nmpc->get_disturbance_input_port());
+    stack.accel = &stack.disturbance->get_specific_force_input_port();
+    rpm_used = true;
+  } else {
+    auto* zero = builder->AddNamedSystem<systems::Constant>("no_disturbance",
+                                                           Eigen::Vector3d::Zero().eval());
+    builder->Connect(zero->get_output_port(0), stack.nmpc->get_disturbance_input_port());
+  }
   if (params.use_indi) {
     stack.indi = builder->AddNamedSystem<systems::Indi>("indi", params.indi);
     builder->Connect(stack.nmpc->get_thrusts_output_port(),
                      stack.indi->get_thrusts_ref_input_port());
     builder->Connect(stack.nmpc->get_wdot_ref_output_port(),
                      stack.indi->get_wdot_ref_input_port());
+    builder->Connect(rpm_in->get_output_port(0), stack.indi->get_rpm_meas_input_port());
     stack.gyro = &stack.indi->get_gyro_input_port();
-    stack.rpm_meas = &stack.indi->get_rpm_meas_input_port();
     stack.rpm_cmd = &stack.indi->get_rpm_cmd_output_port();
+    rpm_used = true;
   } else {
     stack.thrust_to_rpm = builder->AddNamedSystem<systems::ThrustToRpm>(
         "thrust_to_rpm", params.nmpc.thrust_coeff_n_per_rpm2, params.nmpc.min_rpm,
@@ -64,6 +89,14 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
     builder->Connect(stack.nmpc->get_thrusts_output_port(),
                      stack.thrust_to_rpm->get_thrusts_input_port());
     stack.rpm_cmd = &stack.thrust_to_rpm->get_rpm_cmd_output_port();
+  }
+  // rpm_in's input is exported only when something reads it; otherwise it is fed a zero so
+  // that the diagram has no dangling input.
+  if (rpm_used) {
+    stack.rpm_meas = &rpm_in->get_input_port(0);
+  } else {
+    auto* zero = builder->AddNamedSystem<systems::Constant>("no_rpm", Eigen::Vector3d::Zero().eval());
+    builder->Connect(zero->get_output_port(0), rpm_in->get_input_port(0));
   }
   return stack;
 }

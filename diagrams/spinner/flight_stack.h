@@ -6,20 +6,27 @@
 ///
 /// @code
 ///   [TrajectorySource] --horizon--> [Nmpc rate_hz] --thrusts, wdot_ref--> [Indi >= 200 Hz] --> rpm_cmd
-///                                      ^ state (truth + noise, or the estimate)  ^ gyro, rpm_meas
+///                                     ^      ^ disturbance                   ^ gyro, rpm_meas
+///   state (truth + noise, or the estimate)   |
+///        |                         [DisturbanceObserver] <-- accel (specific force, B), rpm_meas
+///        +--------------------------------------^
 /// @endcode
 /// With use_indi = false (the ablation "nmpc_only") a ThrustToRpm block takes INDI's place:
-/// the NMPC's thrusts go to the motors through u = k_t rpm^2 alone, and gyro and rpm_meas
-/// are not used (their ports are null in FlightStack).
+/// the NMPC's thrusts go to the motors through u = k_t rpm^2 alone, and gyro is not used (its
+/// port is null in FlightStack). With use_disturbance_observer = false the NMPC's disturbance
+/// input is a constant zero and accel is not used (null).
 ///
-/// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"). Every output of the
-/// stack depends on discrete state only, so closing the loop through a plant whose outputs
-/// have no feedthrough makes no algebraic loop.
+/// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"),
+/// "disturbance_observer" (or "no_disturbance"), and the fan-outs "state_in" and "rpm_in"
+/// (PassThroughs, so that the stack has one input per signal). Every output of the stack
+/// depends on discrete state only, so closing the loop through a plant whose outputs have no
+/// feedthrough makes no algebraic loop.
 
 #include <memory>
 
 #include "diagrams/diagram_builder.h"
 #include "physics/spinner_params.h"
+#include "systems/controllers/disturbance_observer.h"
 #include "systems/controllers/indi.h"
 #include "systems/controllers/nmpc.h"
 #include "systems/controllers/thrust_to_rpm.h"
@@ -32,12 +39,14 @@ namespace spinner::diagrams {
 struct FlightStackParams {
   systems::NmpcParams nmpc;
   systems::IndiParams indi;
+  systems::DisturbanceObserverParams disturbance;
   systems::planning::FlatnessParams flatness;
   bool use_indi = true;
+  bool use_disturbance_observer = true;
 };
 
-/// The controllers' vehicle fields (mass, g, J, D, rotor positions and spins, k_t, k_y, rpm
-/// limits) from `vehicle` -- Eqs. 2-6, not the plant's extra effects -- and the NMPC model's
+/// The controllers' and the observer's vehicle fields (mass, g, J, D, rotor positions and
+/// spins, k_t, k_y, rpm limits) from `vehicle` -- Eqs. 2-6, not the plant's extra effects -- and the NMPC model's
 /// yaw damping from the steady spin rate a hover test measures (nmpc_model.h).
 /// `gains` supplies everything else (rates, weights, filters).
 FlightStackParams FlightStackParamsFor(const physics::SpinnerParams& vehicle,
@@ -49,10 +58,12 @@ struct FlightStack {
   systems::Nmpc* nmpc = nullptr;
   systems::Indi* indi = nullptr;                 ///< null without INDI
   systems::ThrustToRpm* thrust_to_rpm = nullptr; ///< null with INDI
+  systems::DisturbanceObserver* disturbance = nullptr;  ///< null without the observer
   // Where the vehicle connects.
   const systems::InputPort* state = nullptr;     ///< [13] p, q_WB, v_W, w_B
   const systems::InputPort* gyro = nullptr;      ///< [3] rad/s, B (null without INDI)
-  const systems::InputPort* rpm_meas = nullptr;  ///< [3] rev/min (null without INDI)
+  const systems::InputPort* rpm_meas = nullptr;  ///< [3] rev/min (null without INDI and observer)
+  const systems::InputPort* accel = nullptr;     ///< [3] m/s^2, B (null without the observer)
   const systems::OutputPort* rpm_cmd = nullptr;  ///< [3] rev/min
 };
 

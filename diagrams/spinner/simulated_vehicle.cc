@@ -42,6 +42,8 @@ void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle
                         const FlightStack& stack) {
   builder->Connect(vehicle.state_sensor->get_output_port(0), *stack.state);
   if (stack.gyro != nullptr) builder->Connect(vehicle.imu->get_gyro_output_port(), *stack.gyro);
+  if (stack.accel != nullptr)
+    builder->Connect(vehicle.imu->get_accel_output_port(), *stack.accel);
   if (stack.rpm_meas != nullptr)
     builder->Connect(vehicle.rpm_sensor->get_output_port(0), *stack.rpm_meas);
   builder->Connect(*stack.rpm_cmd, vehicle.plant->get_rpm_cmd_input_port());

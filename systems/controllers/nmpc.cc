@@ -163,6 +163,7 @@ Nmpc::Nmpc(const NmpcParams& params) : params_((ValidateNmpcParams(params), para
   u_max_ = params_.thrust_coeff_n_per_rpm2 * params_.max_rpm * params_.max_rpm;
   DeclareVectorInputPort("state", NmpcModel::NX);
   DeclareAbstractInputPort<planning::ReferenceHorizon>("reference");
+  DeclareVectorInputPort("disturbance", 3);
   Eigen::VectorXd initial = Eigen::VectorXd::Zero(6 + NmpcStats::kSize);
   initial.head<3>() = params_.model.HoverThrusts().cwiseMax(u_min_).cwiseMin(u_max_);
   outputs_ = DeclareDiscreteState(initial);
@@ -252,6 +253,9 @@ void Nmpc::Update(const Context& context, State* state) const {
     if (!reference_ok) {
       u0 = fall_back(-1);
     } else {
+      Eigen::Vector3d d = get_disturbance_input_port().Eval(context);
+      if (!d.allFinite()) d.setZero();
+      ocp.mutable_model().set_disturbance(d);
       ocp.SetInitialState(x);
       ocp.SetInputGuess(reference.points.front().collective_thrust_n * split_);
       if (plan.valid) ocp.Shift(&plan.solution, shift_stages);

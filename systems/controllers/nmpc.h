@@ -8,7 +8,8 @@
 ///   state [13] p, q_WB, v_W, w_B  ------>|      |---> thrusts [3] N           u_0 of the plan
 ///   reference  ReferenceHorizon   ------>| Nmpc |---> wdot_ref [3] rad/s^2, B  model's dw_B/dt at (x, u_0)
 ///     (N + 1 points at t + k dt)         |      |---> stats [6]: status, iterations, solve_ms,
-///                                        +------+       solves, failures, cost
+///   disturbance [3] m/s^2, W  ---------->|      |       solves, failures, cost
+///     (DisturbanceObserver, or zero)     +------+
 /// @endcode
 /// The outputs hold the last update's values (discrete state only, no feedthrough). Before
 /// the first update: hover thrusts, zero wdot_ref, zero stats.
@@ -18,6 +19,7 @@
 ///   x = state; if not finite or |q| < 0.5: hold outputs, ++failures, status = -1; done.
 ///   q <- q / |q|, sign chosen to match the previous plan's x_0 (the cost is sign-free; the
 ///        warm start is not)
+///   d = disturbance, if finite (else 0): the model's d over the whole horizon
 ///   p_k = [p_ref; q_ref; v_ref; zdot_ref; u_ref = T_ref c] of reference point k, k = 0..N
 ///         (c = M^-1 (1, 0, 0): the thrust split of zero roll/pitch torque)
 ///   solve the OCP of nmpc_model.h: warm from the previous plan shifted by
@@ -113,6 +115,7 @@ class Nmpc final : public LeafSystem {
 
   const InputPort& get_state_input_port() const { return get_input_port(0); }
   const InputPort& get_reference_input_port() const { return get_input_port(1); }
+  const InputPort& get_disturbance_input_port() const { return get_input_port(2); }
   const OutputPort& get_thrusts_output_port() const { return get_output_port(0); }
   const OutputPort& get_wdot_ref_output_port() const { return get_output_port(1); }
   const OutputPort& get_stats_output_port() const { return get_output_port(2); }

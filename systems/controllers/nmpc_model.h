@@ -9,10 +9,14 @@
 ///   T     = u0 + u1 + u2,   z_b = R(q) e_z
 ///   p'    = v
 ///   q'    = 1/2 q (x) (0, w_B)
-///   v'    = (T z_b - R D R^T v) / m - g e_z                                  (Eq. 2)
+///   v'    = (T z_b - R D R^T v) / m - g e_z + d                              (Eq. 2)
 ///   w_B'  = J^-1 (tau - w_B x J w_B - c_psi w_z e_z)                         (Eq. 4)
 ///   tau   = (sum y_i u_i, -sum x_i u_i, -k_y sum spin_i u_i)                  (Eq. 5, M_t)
 /// @endcode
+/// d is an acceleration the model does not explain (wind, thrust and drag mismatch), measured
+/// by DisturbanceObserver and held constant over the horizon (zero by default; set before
+/// each solve).
+///
 /// tau_drag of Eq. 4 is modelled as a linear yaw damping c_psi w_z: the anti-torque plates'
 /// aerodynamic moment that balances the rotors' yaw torque in the steady spin. Without it the
 /// model's spin would grow by ~9 rad/s per second of horizon, so that the predicted body
@@ -41,6 +45,7 @@
 #include <array>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "systems/controllers/attitude_error.h"
 
@@ -77,6 +82,9 @@ class NmpcModel {
 
   explicit NmpcModel(const NmpcModelParams& params = {}) : params_(params) {}
   const NmpcModelParams& params() const { return params_; }
+  /// d of the file comment, m/s^2, W.
+  const Eigen::Vector3d& disturbance() const { return disturbance_; }
+  void set_disturbance(const Eigen::Vector3d& d) { disturbance_ = d; }
 
   /// R(q) for a unit q = (w, x, y, z).
   template <class T>
@@ -133,7 +141,9 @@ class NmpcModel {
     w4 << T(0.0), w[0], w[1], w[2];
     xdot.template segment<4>(3) = T(0.5) * QuaternionProduct<T>(q, w4);
     Vec<T, 3> a = (thrust * r.col(2) - r * drag_b) * inv_m;
-    a[2] -= T(params_.gravity_m_s2);
+    a[0] += T(disturbance_[0]);
+    a[1] += T(disturbance_[1]);
+    a[2] += T(disturbance_[2] - params_.gravity_m_s2);
     xdot.template segment<3>(7) = a;
     xdot.template segment<3>(10) = AngularAcceleration<T>(w, u);
     return xdot;
@@ -173,6 +183,7 @@ class NmpcModel {
 
  private:
   NmpcModelParams params_;
+  Eigen::Vector3d disturbance_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace spinner::systems

@@ -13,6 +13,10 @@ add_dependencies(examples_plates_test spinner-plates)
 spinner_test(NAME examples_fov_test SOURCES fov_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_fov_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_fov_test spinner-fov)
+# spinner-gust, a short run (issue 6).
+spinner_test(NAME examples_gust_test SOURCES gust_test.cc DEPS nlohmann_json::nlohmann_json)
+target_compile_definitions(examples_gust_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(examples_gust_test spinner-gust)
 # spinner-track, one lap (issue 6): the tracking regression guard.
 spinner_test(NAME examples_track_test SOURCES track_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_track_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")

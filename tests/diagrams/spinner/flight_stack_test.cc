@@ -41,11 +41,10 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
   builder.Connect(air->get_output_port(0), plant->get_wind_input_port());
   const FlightStack stack = AddFlightStack(&builder, trajectory, params);
   builder.Connect(plant->get_state_output_port(), *stack.state);
-  if (stack.gyro) {
-    // Truth: the body rates are the state's last three entries; use a Demux-free path.
-    builder.Connect(plant->get_angular_velocity_body_output_port(), *stack.gyro);
-    builder.Connect(plant->get_rotor_rpm_output_port(), *stack.rpm_meas);
-  }
+  // Truth for every sensor: body rates, rotor speeds, the ideal accelerometer at the CoM.
+  if (stack.gyro) builder.Connect(plant->get_angular_velocity_body_output_port(), *stack.gyro);
+  if (stack.rpm_meas) builder.Connect(plant->get_rotor_rpm_output_port(), *stack.rpm_meas);
+  if (stack.accel) builder.Connect(plant->get_specific_force_output_port(), *stack.accel);
   builder.Connect(*stack.rpm_cmd, plant->get_rpm_cmd_input_port());
   auto diagram = builder.Build();
   systems::Simulator sim(*diagram);

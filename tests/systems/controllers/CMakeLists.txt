@@ -1,5 +1,6 @@
 # tests/systems/controllers: the hover controller alone and in closed loop with SpinnerPlant.
 spinner_test(NAME controllers_test
-  SOURCES hover_controller_test.cc indi_test.cc
+  SOURCES hover_controller_test.cc indi_test.cc attitude_error_test.cc disturbance_observer_test.cc nmpc_test.cc
   DEPS spinner_systems_controllers spinner_physics spinner_simulator spinner_diagrams
-       spinner_systems_primitives spinner_examples_support spinner_deps_sundials_simbody)
+       spinner_systems_primitives spinner_systems_planning spinner_examples_support
+       spinner_deps_sundials_simbody)

@@ -1,0 +1,202 @@
+// bench_nmpc: NMPC solve time (systems/controllers/nmpc.h) at N = 20 on one thread.
+//
+// BM_NmpcLemniscateFlight: the closed loop of tests/diagrams/spinner/flight_stack_test.cc
+// (SpinnerPlant flown by the flight stack, NMPC + INDI, on the true state) along the default
+// lemniscate for kFlightS seconds, once per benchmark iteration (Iterations(1)). After every
+// 10 ms -- one NMPC update each -- the Nmpc stats port gives that update's solve time
+// (NmpcStats::kSolveMs, wall clock of the Ipopt solve) and iterations. The first update is
+// the cold solve and is reported on its own (cold_ms); the statistics are over the warm
+// ones. Argument: 0 Gauss-Newton Hessian, 1 exact Hessian. Goal (issue 6): median <= 4 ms,
+// p99 <= 8 ms. The CPU time limit is lifted to 1 s (as in flight_stack_test) so that the
+// distribution is not censored at the flight's limit of one period; over_period counts the
+// warm solves longer than 10 ms, which in flight would have been failures.
+//
+// BM_NmpcWarmSolveAtHover: one warm solve per benchmark iteration, the Nmpc alone with its
+// inputs fixed at a steady spinning hover (argument 1: 0 at the target, 1 offset by 0.2 m,
+// so that every solve has something to do); argument 0 as above.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "diagrams/diagram.h"
+#include "diagrams/diagram_builder.h"
+#include "diagrams/simulator/integrator_factory.h"
+#include "diagrams/simulator/simulator.h"
+#include "diagrams/spinner/flight_stack.h"
+#include "physics/spinner_plant.h"
+#include "systems/planning/lemniscate.h"
+#include "systems/planning/reference.h"
+#include "systems/primitives/constant.h"
+
+namespace spinner::diagrams {
+namespace {
+
+constexpr double kFlightS = 10.0;
+constexpr double kModelSpinRate = 9.3;
+
+struct Samples {
+  std::vector<double> solve_ms, iterations;
+  double cold_ms = 0.0, failures = 0.0, solves = 0.0, max_error_m = 0.0;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = p * static_cast<double>(v.size() - 1);
+  const size_t i = static_cast<size_t>(std::floor(pos));
+  const size_t j = std::min(i + 1, v.size() - 1);
+  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
+}
+
+Samples FlyLemniscate(bool exact_hessian) {
+  const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
+  FlightStackParams params = FlightStackParamsFor(vehicle, kModelSpinRate);
+  params.use_indi = true;
+  params.nmpc.exact_hessian = exact_hessian;
+  // No CPU time limit in effect (the flight's is one period, 10 ms): the distribution is
+  // measured uncensored, and over_period counts the solves that would have hit it.
+  params.nmpc.max_solve_time_s = 1.0;
+  auto trajectory = std::make_shared<systems::planning::Lemniscate>(systems::planning::LemniscateParams{});
+  systems::DiagramBuilder builder;
+  auto* plant = builder.AddNamedSystem<physics::SpinnerPlant>("plant", vehicle);
+  auto* air = builder.AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
+  builder.Connect(air->get_output_port(0), plant->get_wind_input_port());
+  const FlightStack stack = AddFlightStack(&builder, trajectory, params);
+  builder.Connect(plant->get_state_output_port(), *stack.state);
+  builder.Connect(plant->get_angular_velocity_body_output_port(), *stack.gyro);
+  builder.Connect(plant->get_rotor_rpm_output_port(), *stack.rpm_meas);
+  if (stack.accel) builder.Connect(plant->get_specific_force_output_port(), *stack.accel);
+  builder.Connect(*stack.rpm_cmd, plant->get_rpm_cmd_input_port());
+  auto diagram = builder.Build();
+  systems::Simulator sim(*diagram);
+  const double spin = plant->CalcSteadyYawRate();
+  physics::SpinnerState s0;
+  s0.p_W = trajectory->Eval(0.0).position;
+  s0.w_B = Eigen::Vector3d(0, 0, spin);
+  s0.rotor_rpm = plant->CalcHoverTrimRpm(spin);
+  plant->SetSpinnerState(&diagram->GetMutableSubsystemContext(*plant, &sim.get_mutable_context()),
+                         s0);
+  systems::IntegratorConfig config;
+  config.step = 1e-3;
+  sim.set_integrator(systems::MakeIntegrator("rk4", config));
+  sim.Initialize();
+  Samples out;
+  const int steps = static_cast<int>(std::lround(kFlightS / 0.01));
+  for (int i = 1; i <= steps; ++i) {
+    const double t = 0.01 * i;
+    sim.AdvanceTo(t);
+    const Eigen::VectorXd& stats = stack.nmpc->get_stats_output_port().Eval(
+        diagram->GetSubsystemContext(*stack.nmpc, sim.get_context()));
+    if (i == 1) {
+      out.cold_ms = stats[systems::NmpcStats::kSolveMs];
+    } else {
+      out.solve_ms.push_back(stats[systems::NmpcStats::kSolveMs]);
+      out.iterations.push_back(stats[systems::NmpcStats::kIterations]);
+    }
+    out.failures = stats[systems::NmpcStats::kFailures];
+    out.solves = stats[systems::NmpcStats::kSolves];
+    const auto& c = diagram->GetSubsystemContext(*plant, sim.get_context());
+    out.max_error_m = std::max(
+        out.max_error_m, (plant->GetSpinnerState(c).p_W - trajectory->Eval(t).position).norm());
+  }
+  return out;
+}
+
+void BM_NmpcLemniscateFlight(benchmark::State& state) {
+  const bool exact = state.range(0) != 0;
+  Samples all;
+  for (auto _ : state) {
+    const Samples s = FlyLemniscate(exact);
+    all.solve_ms.insert(all.solve_ms.end(), s.solve_ms.begin(), s.solve_ms.end());
+    all.iterations.insert(all.iterations.end(), s.iterations.begin(), s.iterations.end());
+    all.cold_ms = std::max(all.cold_ms, s.cold_ms);
+    all.failures += s.failures;
+    all.solves += s.solves;
+    all.max_error_m = std::max(all.max_error_m, s.max_error_m);
+  }
+  state.SetLabel(exact ? "exact Hessian" : "Gauss-Newton");
+  state.counters["median_ms"] = Percentile(all.solve_ms, 0.5);
+  state.counters["p90_ms"] = Percentile(all.solve_ms, 0.9);
+  state.counters["p99_ms"] = Percentile(all.solve_ms, 0.99);
+  state.counters["max_ms"] = Percentile(all.solve_ms, 1.0);
+  state.counters["mean_ms"] =
+      all.solve_ms.empty() ? 0.0
+                           : std::accumulate(all.solve_ms.begin(), all.solve_ms.end(), 0.0) /
+                                 static_cast<double>(all.solve_ms.size());
+  state.counters["cold_ms"] = all.cold_ms;
+  state.counters["mean_iter"] =
+      all.iterations.empty() ? 0.0
+                             : std::accumulate(all.iterations.begin(), all.iterations.end(), 0.0) /
+                                   static_cast<double>(all.iterations.size());
+  state.counters["max_iter"] = Percentile(all.iterations, 1.0);
+  state.counters["failures"] = all.failures;
+  state.counters["over_period"] = static_cast<double>(
+      std::count_if(all.solve_ms.begin(), all.solve_ms.end(), [](double ms) { return ms > 10.0; }));
+  state.counters["solves"] = all.solves;
+  state.counters["max_err_m"] = all.max_error_m;
+}
+BENCHMARK(BM_NmpcLemniscateFlight)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+void BM_NmpcWarmSolveAtHover(benchmark::State& state) {
+  const bool exact = state.range(0) != 0;
+  const bool offset = state.range(1) != 0;
+  const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
+  FlightStackParams fp = FlightStackParamsFor(vehicle, kModelSpinRate);
+  systems::NmpcParams params = fp.nmpc;
+  params.exact_hessian = exact;
+  const systems::Nmpc nmpc(params);
+  const systems::NmpcModel& model = nmpc.model();
+  const double wz = model.Torque<double>(params.model.HoverThrusts())[2] /
+                    params.model.yaw_damping_n_m_s;
+  const Eigen::Vector3d target(0.0, 0.0, 1.0);
+  Eigen::Matrix<double, 13, 1> x = Eigen::Matrix<double, 13, 1>::Zero();
+  x.head<3>() = target + (offset ? Eigen::Vector3d(0.2, -0.1, 0.05) : Eigen::Vector3d::Zero());
+  x[3] = 1.0;
+  x[12] = wz;
+  systems::planning::ReferenceHorizon horizon;
+  horizon.dt_s = params.stage_dt_s;
+  for (int k = 0; k <= params.horizon_stages; ++k) {
+    systems::planning::ReferencePoint r;
+    r.time_s = k * horizon.dt_s;
+    r.position = target;
+    r.collective_thrust_n = params.model.mass_kg * params.model.gravity_m_s2;
+    horizon.points.push_back(r);
+  }
+  systems::Simulator sim(nmpc);
+  systems::Context& context = sim.get_mutable_context();
+  nmpc.get_state_input_port().FixValue(&context, x);
+  nmpc.get_reference_input_port().FixValue(&context, horizon);
+  nmpc.get_disturbance_input_port().FixValue(&context, Eigen::Vector3d::Zero());
+  double t = 0.005;
+  for (int i = 0; i < 20; ++i, t += nmpc.period_s()) sim.AdvanceTo(t);  // cold, then warm
+  double solve_ms = 0.0, iterations = 0.0;
+  for (auto _ : state) {
+    sim.AdvanceTo(t);  // exactly one update
+    t += nmpc.period_s();
+    const Eigen::VectorXd& stats = nmpc.get_stats_output_port().Eval(context);
+    solve_ms += stats[systems::NmpcStats::kSolveMs];
+    iterations += stats[systems::NmpcStats::kIterations];
+  }
+  const Eigen::VectorXd& stats = nmpc.get_stats_output_port().Eval(context);
+  const double n = static_cast<double>(state.iterations());
+  state.SetLabel(std::string(exact ? "exact" : "GN") + (offset ? ", 0.2 m offset" : ", at target"));
+  state.counters["solve_ms"] = solve_ms / n;
+  state.counters["mean_iter"] = iterations / n;
+  state.counters["failures"] = stats[systems::NmpcStats::kFailures];
+}
+BENCHMARK(BM_NmpcWarmSolveAtHover)
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace spinner::diagrams
+
+BENCHMARK_MAIN();

@@ -1,0 +1,113 @@
+// Runs spinner-gust as a user would, on a short variant (8 s, the fan on at 2 s), and checks
+// the output contract: every results.json key, finite values, the gust pushes the vehicle
+// further than still air, no NMPC failures; and that a bad key exits with status 2, naming it.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+std::filesystem::path Binary() { return std::filesystem::path(SPINNER_BIN_DIR) / "spinner-gust"; }
+
+int RunStudy(const std::string& args, const std::filesystem::path& stderr_file = "/dev/null") {
+  const std::string cmd =
+      Binary().string() + " --quiet " + args + " >/dev/null 2>" + stderr_file.string();
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The NMPC's per-solve CPU limit is lifted (default: one period) so that the failure count
+// checks convergence, not how loaded the CI machine is.
+const std::string kShort =
+    " --set study.duration_s=8 --set study.gust_on_s=2 --set nmpc.max_solve_time_s=0.2";
+
+void ExpectFiniteNumbers(const nlohmann::json& j, const std::string& path) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) ExpectFiniteNumbers(*it, path + "." + it.key());
+  } else if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i) ExpectFiniteNumbers(j[i], path + "[" + std::to_string(i) + "]");
+  } else if (j.is_number()) {
+    EXPECT_TRUE(std::isfinite(j.get<double>())) << path;
+  }
+}
+
+TEST(GustExampleTest, ShortGustRunWritesTheContract) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-gust-test";
+  std::filesystem::remove_all(out);
+  ASSERT_EQ(RunStudy("--out " + out.string() + kShort), 0);
+  std::ifstream in(out / "results.json");
+  const auto r = nlohmann::json::parse(in);
+  for (const char* key : {"max_deviation_m", "mean_deviation_m", "recovery_time_s", "recovered",
+                          "paper_max_deviation_m", "paper_mean_deviation_m",
+                          "paper_recovery_time_s", "still_air", "nmpc_failures", "nmpc_solve_ms",
+                          "mean_yaw_rate_rad_s", "wall_s"}) {
+    EXPECT_TRUE(r.contains(key)) << key;
+  }
+  for (const char* key : {"max_deviation_m", "mean_deviation_m"}) {
+    EXPECT_TRUE(r.at("still_air").contains(key)) << "still_air." << key;
+  }
+  for (const char* key : {"median", "p99", "max"}) {
+    EXPECT_TRUE(r.at("nmpc_solve_ms").contains(key)) << "nmpc_solve_ms." << key;
+  }
+  ExpectFiniteNumbers(r, "");
+  EXPECT_EQ(r.at("paper_max_deviation_m").get<double>(), 0.31);
+  EXPECT_EQ(r.at("paper_mean_deviation_m").get<double>(), 0.12);
+  EXPECT_EQ(r.at("paper_recovery_time_s").get<double>(), 12.0);
+
+  const double max_m = r.at("max_deviation_m").get<double>();
+  const double mean_m = r.at("mean_deviation_m").get<double>();
+  const double still_max = r.at("still_air").at("max_deviation_m").get<double>();
+  const double still_mean = r.at("still_air").at("mean_deviation_m").get<double>();
+  EXPECT_GT(max_m, still_max);
+  EXPECT_GT(mean_m, still_mean);
+  EXPECT_GT(max_m, 0.05);   // the fan does push it
+  EXPECT_LT(max_m, 1.0);    // and it stays in control
+  EXPECT_LT(still_max, 0.1);
+  EXPECT_GE(max_m, mean_m);
+  EXPECT_EQ(r.at("nmpc_failures").get<long long>(), 0);
+  EXPECT_GT(r.at("nmpc_solve_ms").at("max").get<double>(), 0.0);
+  EXPECT_GT(r.at("mean_yaw_rate_rad_s").get<double>(), 3.0);  // it spins
+  const double recovery = r.at("recovery_time_s").get<double>();
+  EXPECT_GE(recovery, 0.0);
+  EXPECT_LE(recovery, 6.0 + 1e-9);  // at most the gust interval
+  if (!r.at("recovered").get<bool>()) {
+    EXPECT_NEAR(recovery, 6.0, 1e-9);
+  }
+
+  EXPECT_TRUE(std::filesystem::exists(out / "gust.csv"));
+  bool deviation_figure = false;
+  for (const auto& f : r.at("figures")) deviation_figure |= f.at("file") == "deviation.png";
+  EXPECT_TRUE(deviation_figure);
+}
+
+TEST(GustExampleTest, BadConfigKeyExitsWithStatus2NamingIt) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-gust-bad";
+  const auto err = std::filesystem::temp_directory_path() / "spinner-gust-bad.stderr";
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.gust_sped_m_s=4.8", err), 2);
+  EXPECT_NE(ReadFile(err).find("study.gust_sped_m_s"), std::string::npos) << ReadFile(err);
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.fan_diameter_m=-0.5", err), 2);
+  EXPECT_NE(ReadFile(err).find("study.fan_diameter_m"), std::string::npos) << ReadFile(err);
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.integrator=euler2", err), 2);
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set nmpc.rate_hz=0", err), 2);
+  EXPECT_NE(ReadFile(err).find("nmpc.rate_hz"), std::string::npos) << ReadFile(err);
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set state_sensor.sigma_position_m=-1", err), 2);
+  EXPECT_NE(ReadFile(err).find("state_sensor.sigma_position_m"), std::string::npos) << ReadFile(err);
+  EXPECT_EQ(RunStudy("--help"), 0);
+  std::filesystem::remove(err);
+}
+
+}  // namespace
