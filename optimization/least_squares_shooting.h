@@ -133,8 +133,8 @@ class LeastSquaresShootingOcp {
   const InputVector& input_lower() const { return u_lower_; }
   const InputVector& input_upper() const { return u_upper_; }
 
-  /// The CPU time limit of later solves (see NlpSolver::set_max_cpu_time).
-  void set_max_cpu_time(double seconds) { solver_.set_max_cpu_time(seconds); }
+  /// The wall-clock limit of later solves (see NlpSolver::set_max_time).
+  void set_max_time(double seconds) { solver_.set_max_time(seconds); }
 
   /// The cost at a point of the NLP layout (for tests and diagnostics).
   double Cost(const Eigen::VectorXd& z) const { return problem_.objective(z); }

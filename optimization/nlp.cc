@@ -1,10 +1,12 @@
 #include "optimization/nlp.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpSolveStatistics.hpp>
@@ -122,32 +124,55 @@ const char* IpoptStatusName(Ipopt::ApplicationReturnStatus s) {
 class Adapter final : public Ipopt::TNLP {
  public:
   Adapter(const NlpProblem& p, const NlpResult* warm, NlpResult* out)
-      : p_(p), warm_(warm), out_(out) {}
+      : p_(&p), warm_(warm), out_(out) {}
 
+  /// For the next solve of the same problem (ReOptimizeTNLP).
+  void Rebind(const NlpResult* warm, NlpResult* out) {
+    warm_ = warm;
+    out_ = out;
+    error_.clear();
+  }
+  /// The wall-clock deadline of the coming solve.
+  void set_deadline(std::chrono::steady_clock::time_point deadline) {
+    deadline_ = deadline;
+    timed_out_ = false;
+  }
+  bool timed_out() const { return timed_out_; }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index, Number, Number, Number, Number,
+                             Number, Number, Number, Number, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    if (std::chrono::steady_clock::now() > deadline_) {
+      timed_out_ = true;
+      return false;  // Ipopt stops with User_Requested_Stop
+    }
+    return true;
+  }
+  const NlpProblem* problem() const { return p_; }
   const std::string& error() const { return error_; }
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
-    n = p_.num_variables;
-    m = p_.num_constraints;
-    nnz_jac_g = static_cast<Index>(p_.jacobian_rows.size());
-    nnz_h_lag = p_.hessian ? static_cast<Index>(p_.hessian_rows.size()) : 0;
+    n = p_->num_variables;
+    m = p_->num_constraints;
+    nnz_jac_g = static_cast<Index>(p_->jacobian_rows.size());
+    nnz_h_lag = p_->hessian ? static_cast<Index>(p_->hessian_rows.size()) : 0;
     index_style = C_STYLE;
     return true;
   }
 
   bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l,
                        Number* g_u) override {
-    Map(x_l, n) = p_.x_lower;
-    Map(x_u, n) = p_.x_upper;
-    Map(g_l, m) = p_.g_lower;
-    Map(g_u, m) = p_.g_upper;
+    Map(x_l, n) = p_->x_lower;
+    Map(x_u, n) = p_->x_upper;
+    Map(g_l, m) = p_->g_lower;
+    Map(g_u, m) = p_->g_upper;
     return true;
   }
 
   bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L,
                           Number* z_U, Index m, bool init_lambda, Number* lambda) override {
-    if (init_x) Map(x, n) = warm_ ? warm_->x : p_.x_initial;
+    if (init_x) Map(x, n) = warm_ ? warm_->x : p_->x_initial;
     if (init_z && warm_) {
       Map(z_L, n) = warm_->z_lower;
       Map(z_U, n) = warm_->z_upper;
@@ -157,43 +182,43 @@ class Adapter final : public Ipopt::TNLP {
   }
 
   bool eval_f(Index n, const Number* x, bool, Number& obj_value) override {
-    return Guard("objective", [&] { obj_value = p_.objective(ConstMap(x, n)); });
+    return Guard("objective", [&] { obj_value = p_->objective(ConstMap(x, n)); });
   }
 
   bool eval_grad_f(Index n, const Number* x, bool, Number* grad_f) override {
-    return Guard("gradient", [&] { p_.gradient(ConstMap(x, n), Map(grad_f, n)); });
+    return Guard("gradient", [&] { p_->gradient(ConstMap(x, n), Map(grad_f, n)); });
   }
 
   bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
     if (m == 0) return true;
-    return Guard("constraints", [&] { p_.constraints(ConstMap(x, n), Map(g, m)); });
+    return Guard("constraints", [&] { p_->constraints(ConstMap(x, n), Map(g, m)); });
   }
 
   bool eval_jac_g(Index n, const Number* x, bool, Index, Index nele_jac, Index* iRow,
                   Index* jCol, Number* values) override {
     if (values == nullptr) {
       for (Index k = 0; k < nele_jac; ++k) {
-        iRow[k] = p_.jacobian_rows[static_cast<size_t>(k)];
-        jCol[k] = p_.jacobian_cols[static_cast<size_t>(k)];
+        iRow[k] = p_->jacobian_rows[static_cast<size_t>(k)];
+        jCol[k] = p_->jacobian_cols[static_cast<size_t>(k)];
       }
       return true;
     }
     if (nele_jac == 0) return true;
-    return Guard("jacobian", [&] { p_.jacobian(ConstMap(x, n), Map(values, nele_jac)); });
+    return Guard("jacobian", [&] { p_->jacobian(ConstMap(x, n), Map(values, nele_jac)); });
   }
 
   bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index m, const Number* lambda,
               bool, Index nele_hess, Index* iRow, Index* jCol, Number* values) override {
     if (values == nullptr) {
       for (Index k = 0; k < nele_hess; ++k) {
-        iRow[k] = p_.hessian_rows[static_cast<size_t>(k)];
-        jCol[k] = p_.hessian_cols[static_cast<size_t>(k)];
+        iRow[k] = p_->hessian_rows[static_cast<size_t>(k)];
+        jCol[k] = p_->hessian_cols[static_cast<size_t>(k)];
       }
       return true;
     }
     if (nele_hess == 0) return true;
     return Guard("hessian", [&] {
-      p_.hessian(ConstMap(x, n), obj_factor, ConstMap(lambda, m), Map(values, nele_hess));
+      p_->hessian(ConstMap(x, n), obj_factor, ConstMap(lambda, m), Map(values, nele_hess));
     });
   }
 
@@ -222,10 +247,12 @@ class Adapter final : public Ipopt::TNLP {
     return false;
   }
 
-  const NlpProblem& p_;
+  const NlpProblem* p_;
   const NlpResult* warm_;
   NlpResult* out_;
   std::string error_;
+  std::chrono::steady_clock::time_point deadline_ = std::chrono::steady_clock::time_point::max();
+  bool timed_out_ = false;
 };
 
 }  // namespace
@@ -264,6 +291,12 @@ const char* to_string(NlpStatus status) {
 
 struct NlpSolver::Impl {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  // The last solve's adapter and the structure it was made for: a solve of the same problem
+  // object with the same structure re-optimizes (Ipopt keeps its problem analysis).
+  Ipopt::SmartPtr<Adapter> adapter;
+  int n = -1, m = -1;
+  std::vector<int> jacobian_rows, jacobian_cols, hessian_rows, hessian_cols;
+  bool has_hessian = false;
 };
 
 NlpSolver::NlpSolver(const NlpSolverOptions& options)
@@ -274,7 +307,7 @@ NlpSolver::NlpSolver(const NlpSolverOptions& options)
   o.SetStringValue("sb", "yes");
   o.SetNumericValue("tol", options_.tolerance);
   o.SetIntegerValue("max_iter", options_.max_iterations);
-  o.SetNumericValue("max_cpu_time", options_.max_cpu_time_s);
+  o.SetNumericValue("max_cpu_time", 1e20);  // see NlpSolverOptions::max_time_s
   auto reject = [](const std::string& name, const std::string& value) {
     throw std::invalid_argument("NlpSolverOptions: Ipopt rejected option '" + name + "' = " +
                                 value + " (unknown name, wrong type or out of range)");
@@ -295,12 +328,11 @@ NlpSolver::NlpSolver(const NlpSolverOptions& options)
 
 NlpSolver::~NlpSolver() = default;
 
-void NlpSolver::set_max_cpu_time(double seconds) {
+void NlpSolver::set_max_time(double seconds) {
   if (!(seconds > 0.0) || !std::isfinite(seconds))
-    throw std::invalid_argument("NlpSolver::set_max_cpu_time: " + std::to_string(seconds) +
+    throw std::invalid_argument("NlpSolver::set_max_time: " + std::to_string(seconds) +
                                 " s; it must be finite and > 0");
-  options_.max_cpu_time_s = seconds;
-  impl_->app->Options()->SetNumericValue("max_cpu_time", seconds);
+  options_.max_time_s = seconds;
 }
 
 NlpResult NlpSolver::Solve(const NlpProblem& problem, const NlpResult* warm_start) {
@@ -324,7 +356,7 @@ NlpResult NlpSolver::Solve(const NlpProblem& problem, const NlpResult* warm_star
 
   // Evaluate everything once at the start point so that a bad definition is reported by
   // name and index instead of as Ipopt's Invalid_Number_Detected.
-  {
+  if (options_.check_start_point) {
     const Eigen::VectorXd& x0 = warm_start ? warm_start->x : problem.x_initial;
     CheckFinite(x0, warm_start ? "warm_start x" : "x_initial");
     Eigen::VectorXd f(1), grad(n), g(m);
@@ -370,11 +402,40 @@ NlpResult NlpSolver::Solve(const NlpProblem& problem, const NlpResult* warm_star
   }
 
   NlpResult result;
-  Ipopt::SmartPtr<Adapter> adapter = new Adapter(problem, warm_start, &result);
-  const Ipopt::ApplicationReturnStatus s =
-      impl_->app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(adapter)));
+  Impl& impl = *impl_;
+  const bool same = Ipopt::IsValid(impl.adapter) && impl.adapter->problem() == &problem &&
+                    impl.n == n && impl.m == m &&
+                    impl.has_hessian == static_cast<bool>(problem.hessian) &&
+                    impl.jacobian_rows == problem.jacobian_rows &&
+                    impl.jacobian_cols == problem.jacobian_cols &&
+                    impl.hessian_rows == problem.hessian_rows &&
+                    impl.hessian_cols == problem.hessian_cols;
+  Ipopt::ApplicationReturnStatus s;
+  const auto deadline = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                  std::chrono::duration<double>(std::min(options_.max_time_s, 1e9)));
+  if (same) {
+    impl.adapter->Rebind(warm_start, &result);
+    impl.adapter->set_deadline(deadline);
+    s = impl.app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(impl.adapter)));
+  } else {
+    impl.adapter = new Adapter(problem, warm_start, &result);
+    impl.adapter->set_deadline(deadline);
+    impl.n = n;
+    impl.m = m;
+    impl.jacobian_rows = problem.jacobian_rows;
+    impl.jacobian_cols = problem.jacobian_cols;
+    impl.hessian_rows = problem.hessian_rows;
+    impl.hessian_cols = problem.hessian_cols;
+    impl.has_hessian = static_cast<bool>(problem.hessian);
+    s = impl.app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(Ipopt::GetRawPtr(impl.adapter)));
+  }
+  Adapter* adapter = Ipopt::GetRawPtr(impl.adapter);
   result.status = ToStatus(s);
   result.message = IpoptStatusName(s);
+  if (adapter->timed_out()) {
+    result.status = NlpStatus::kMaxTime;
+    result.message = "time limit (NlpSolverOptions::max_time_s) reached";
+  }
   if (!adapter->error().empty()) {
     result.status = NlpStatus::kEvaluationError;
     result.message += ": " + adapter->error();

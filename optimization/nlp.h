@@ -22,7 +22,10 @@
 ///
 /// No Ipopt type appears here: NlpSolver holds its IpoptApplication behind a pointer to
 /// an implementation, created once and reused by every Solve (an `ipopt.opt` file in the
-/// working directory is deliberately not read).
+/// working directory is deliberately not read). Solving the same NlpProblem object again
+/// with an unchanged structure (sizes and sparsity pattern) re-optimizes it
+/// (ReOptimizeTNLP), keeping Ipopt's analysis of the problem; the problem's callbacks,
+/// bounds and values may change between solves, its sparsity pattern must not.
 
 #include <functional>
 #include <map>
@@ -91,11 +94,19 @@ struct NlpResult {
 struct NlpSolverOptions {
   double tolerance = 1e-8;        ///< Ipopt `tol`
   int max_iterations = 3000;      ///< Ipopt `max_iter`
-  double max_cpu_time_s = 1e6;    ///< Ipopt `max_cpu_time`
+  /// Wall-clock limit per solve, checked after every iteration (kMaxTime when hit). Ipopt
+  /// 3.11's own max_cpu_time is not used: it counts from the first solve, not from each
+  /// re-optimization, and CPU time is not what a real-time caller has.
+  double max_time_s = 1e6;
   int print_level = 0;            ///< Ipopt `print_level` (0 silent, 5 verbose)
   /// Barrier parameter for warm-started solves (a small value keeps the iterate near the
   /// previous solution); cold solves use Ipopt's default 0.1.
   double warm_start_mu_init = 1e-6;
+  /// Evaluate f, grad f, g and J once at the start point before each solve, so that a
+  /// non-finite value is reported by name and index (std::invalid_argument). A real-time
+  /// caller may skip it (~4 % of an NMPC solve): Ipopt then reports kEvaluationError or
+  /// kFailed (Invalid_Number_Detected).
+  bool check_start_point = true;
   /// Further Ipopt options by name (e.g. {"mumps_mem_percent", 5}, {"acceptable_iter", 2});
   /// NlpSolver's constructor throws std::invalid_argument naming one Ipopt rejects.
   std::map<std::string, double> numeric_options;
@@ -120,8 +131,8 @@ class NlpSolver {
   /// the result's status, never thrown.
   NlpResult Solve(const NlpProblem& problem, const NlpResult* warm_start = nullptr);
 
-  /// Changes the CPU time limit of later solves (> 0; Ipopt `max_cpu_time`).
-  void set_max_cpu_time(double seconds);
+  /// Changes the wall-clock limit of later solves (> 0; NlpSolverOptions::max_time_s).
+  void set_max_time(double seconds);
 
   const NlpSolverOptions& get_options() const { return options_; }
 

@@ -135,10 +135,17 @@ struct Nmpc::Workspace {
                                 : optimization::HessianApproximation::kGaussNewton;
     o.solver.tolerance = p.tolerance;
     o.solver.max_iterations = p.max_iterations;
-    o.solver.max_cpu_time_s = p.max_solve_time_s > 0.0 ? p.max_solve_time_s : 1.0 / p.rate_hz;
+    o.solver.max_time_s = p.max_solve_time_s > 0.0 ? p.max_solve_time_s : 1.0 / p.rate_hz;
     o.solver.numeric_options["acceptable_tol"] = 100.0 * p.tolerance;
     o.solver.integer_options["acceptable_iter"] = 2;
     o.solver.integer_options["mumps_mem_percent"] = 5;
+    // Measured on the closed-loop lemniscate (bench_nmpc): MUMPS's scaling and permutation
+    // cost ~12 % of a warm solve and change nothing here; the start-point check ~4 %.
+    // (Ipopt's gradient-based NLP scaling stays: without it a far reference, whose cost
+    // gradient is ~1e5, no longer converges within the iteration limit.)
+    o.solver.integer_options["mumps_permuting_scaling"] = 0;
+    o.solver.integer_options["mumps_scaling"] = 0;
+    o.solver.check_start_point = false;
     auto ocp = std::make_unique<Ocp>(NmpcModel(p.model), o);
     Eigen::Matrix<double, NmpcModel::NY, 1> w;
     w << p.q_position, p.q_tilt, p.q_velocity, p.q_tilt_rate, p.q_thrust;
@@ -260,7 +267,7 @@ void Nmpc::Update(const Context& context, State* state) const {
       ocp.SetInputGuess(reference.points.front().collective_thrust_n * split_);
       if (plan.valid) ocp.Shift(&plan.solution, shift_stages);
       // A cold solve (the first, before take-off on a real vehicle) may take longer.
-      ocp.set_max_cpu_time(plan.valid ? time_limit_s_ : kColdSolveTimeFactor * time_limit_s_);
+      ocp.set_max_time(plan.valid ? time_limit_s_ : kColdSolveTimeFactor * time_limit_s_);
       const Ocp::Result result = ocp.Solve(plan.valid ? &plan.solution : nullptr);
       out[6 + NmpcStats::kSolveMs] = result.nlp.solve_time_ms;
       if (result.nlp.success() && result.nlp.x.allFinite()) {

@@ -81,7 +81,7 @@ struct NmpcParams {
   // Solver.
   double max_solve_time_s = 0.0;  ///< CPU time limit per solve; 0: one period
   int max_iterations = 30;
-  double tolerance = 1e-6;         ///< Ipopt tol (acceptable at 100x)
+  double tolerance = 1e-4;         ///< Ipopt tol (acceptable at 100x)
 };
 
 /// Throws std::invalid_argument "NmpcParams: <field> ..." naming the first bad field.

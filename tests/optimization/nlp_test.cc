@@ -167,6 +167,51 @@ TEST(NlpSolverTest, WarmStartedResolveTakesFewerIterations) {
               cold.iterations, cold.solve_time_ms, warm.iterations, warm.solve_time_ms);
 }
 
+// The same problem object solved again re-optimizes (ReOptimizeTNLP); the answers must be
+// those of a fresh solver, and a changed problem must be solved as the new problem.
+TEST(NlpSolverTest, ReSolvingTheSameProblemMatchesAFreshSolver) {
+  NlpSolver reused;
+  NlpProblem p = Hs71(40.0);
+  const NlpResult a = reused.Solve(p);
+  p.g_lower[1] = p.g_upper[1] = 40.2;  // same structure, new values: re-optimized
+  const NlpResult b = reused.Solve(p, &a);
+  NlpSolver fresh;
+  const NlpResult c = fresh.Solve(Hs71(40.2));
+  ASSERT_TRUE(b.success()) << b.message;
+  EXPECT_LT((b.x - c.x).norm(), 1e-6);
+  EXPECT_NEAR(b.objective, c.objective, 1e-7);
+  // A different problem object with another structure is set up from scratch.
+  NlpProblem q;
+  q.num_variables = 1;
+  q.x_lower = Eigen::VectorXd::Constant(1, -10);
+  q.x_upper = Eigen::VectorXd::Constant(1, 10);
+  q.x_initial = Eigen::VectorXd::Zero(1);
+  q.objective = [](const ConstVectorRef& x) { return (x[0] - 3.0) * (x[0] - 3.0); };
+  q.gradient = [](const ConstVectorRef& x, VectorRef g) { g[0] = 2.0 * (x[0] - 3.0); };
+  q.hessian_rows = {0};
+  q.hessian_cols = {0};
+  q.hessian = [](const ConstVectorRef&, double s, const ConstVectorRef&, VectorRef v) { v[0] = 2.0 * s; };
+  const NlpResult d = reused.Solve(q);
+  ASSERT_TRUE(d.success()) << d.message;
+  EXPECT_NEAR(d.x[0], 3.0, 1e-6);
+}
+
+// The time limit is wall clock per solve, also when re-optimizing (Ipopt 3.11's max_cpu_time
+// counts from the first solve): an impossible limit stops at the first iteration, every time.
+TEST(NlpSolverTest, TimeLimitIsPerSolve) {
+  NlpSolverOptions options;
+  NlpSolver solver(options);
+  NlpProblem p = Hs71(40.0);
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(solver.Solve(p).success());
+  solver.set_max_time(1e-12);
+  const NlpResult r = solver.Solve(p);
+  EXPECT_EQ(r.status, NlpStatus::kMaxTime) << r.message;
+  EXPECT_EQ(r.iterations, 0);
+  solver.set_max_time(10.0);
+  EXPECT_TRUE(solver.Solve(p).success());
+  EXPECT_THROW(solver.set_max_time(0.0), std::invalid_argument);
+}
+
 std::string SolveError(NlpSolver* solver, const NlpProblem& p) {
   try {
     solver->Solve(p);
