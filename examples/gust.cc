@@ -35,14 +35,11 @@
 // flights), nmpc_solve_ms {median, p99, max} (both flights), mean_yaw_rate_rad_s
 // (gusted flight, gust interval), wall_s.
 //
-// NMPC rate: 50 Hz (DESIGN.md: 50-200 Hz), not the block's default 100 Hz. Each
-// Ipopt solve takes 4-6 Gauss-Newton iterations, ~8-10 ms of CPU on the 2-core
-// development machine, against a CPU limit of one period (nmpc.max_solve_time_s
-// = 0). At 100 Hz the solves hit that limit (status kMaxTime, a failure: the
-// shifted previous plan is applied) whenever the machine is loaded; in one such
-// run 555 of 800 gusted solves failed and the vehicle was lost. At 50 Hz (20 ms)
-// no solve failed, and the deviations were the same within 2 mm as at 100 Hz
-// with the limit lifted (nmpc.max_solve_time_s = 0.1).
+// NMPC: 100 Hz, as spinner-track. Its time limit (nmpc.max_solve_time_s, wall clock per
+// solve) is 50 ms here: in virtual time a slow solve delays nothing, so the study does not let
+// the machine's load turn slow solves into fallbacks; how many solves exceeded the real-time
+// budget of one period is reported (nmpc_over_budget), and bench_nmpc measures the solve
+// times on their own (median 3.6 ms, p99 5.0 ms on the lemniscate).
 //
 // Clock: the state sensor takes its first sample at t = 0, and an NMPC update due at the
 // same time would read its output before that sample (zeros: not an attitude, a failure),
@@ -63,8 +60,10 @@
 #include "diagrams/spinner/flight_stack.h"
 #include "diagrams/spinner/simulated_vehicle.h"
 #include "examples/support/csv_writer.h"
+#include "examples/support/flight_config.h"
 #include "examples/support/progress_bar.h"
 #include "examples/support/results.h"
+#include "examples/support/statistics.h"
 #include "examples/support/study_options.h"
 #include "physics/spinner_plant.h"
 #include "physics/wind_field.h"
@@ -101,23 +100,6 @@ constexpr const char* kStudyYaml = R"(study:
     max_deviation_m: 0.31
     mean_deviation_m: 0.12
     recovery_time_s: 12.0
-nmpc:                                   # systems/controllers/nmpc.h (others: defaults, Table III)
-  rate_hz: 50.0                         # see below: 100 Hz leaves the solver no CPU margin here
-  model_spin_rate_rad_s: 9.3            # the NMPC model's yaw damping from this spin (30 mm plates)
-  max_iterations: 30
-  max_solve_time_s: 0.0                 # CPU time limit per solve; 0: one period (real-time budget)
-indi:                                   # systems/controllers/indi.h
-  enabled: true                         # false: the nmpc_only ablation (ThrustToRpm)
-  update_rate_hz: 500.0
-state_sensor:                           # systems/sensors/state_sensor.h: truth + estimator-like noise
-  rate_hz: 200.0
-  sigma_position_m: 0.01
-  sigma_position_drift_m: 0.02
-  position_drift_time_s: 5.0
-  sigma_velocity_m_s: 0.02
-  sigma_attitude_rad: 0.005236
-  sigma_rate_rad_s: 0.005
-  sigma_rate_bias_rad_s: 0.002
 )";
 
 const examples::StudySpec& Spec() {
@@ -127,7 +109,7 @@ const examples::StudySpec& Spec() {
       "jet is 4.8 m/s at the vehicle; the fan switches on after 5 s. Flown by the flight stack "
       "(NMPC + INDI) on the simulated vehicle, with and without the fan; reports the maximum and "
       "mean deviation from the hover point and the recovery time.",
-      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml};
+      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml + std::string(examples::FlightConfigYaml())};
   return spec;
 }
 
@@ -141,7 +123,6 @@ struct StudyConfig {
   double step_s = 1e-3, rtol = 1e-6;
   physics::DrydenParams dryden;
   double paper_max = 0.31, paper_mean = 0.12, paper_recovery = 12;
-  double model_spin = 9.3;
 };
 
 double Positive(const Config& c, const std::string& key) {
@@ -158,19 +139,6 @@ Eigen::Vector3d Vector3(const Config& c, const std::string& key) {
 
 // "<Type>: [parameter ]<field> ..." from a block's parameter check -> ConfigError on
 // prefix.<field> if that key exists; otherwise rethrows.
-[[noreturn]] void MapInvalid(const Config& c, const std::string& prefix,
-                             const std::invalid_argument& e) {
-  const std::string what = e.what();
-  auto start = what.find(": ");
-  if (start != std::string::npos) {
-    start += 2;
-    if (what.compare(start, 10, "parameter ") == 0) start += 10;
-    const std::string field = what.substr(start, what.find(' ', start) - start);
-    if (c.Has(prefix + "." + field)) c.ThrowInvalid(prefix + "." + field, what.substr(start));
-  }
-  throw e;
-}
-
 StudyConfig ReadStudy(const Config& c) {
   StudyConfig s;
   s.hover = Vector3(c, "study.hover_position_m");
@@ -217,7 +185,6 @@ StudyConfig ReadStudy(const Config& c) {
   s.paper_max = Positive(c, "study.paper.max_deviation_m");
   s.paper_mean = Positive(c, "study.paper.mean_deviation_m");
   s.paper_recovery = Positive(c, "study.paper.recovery_time_s");
-  s.model_spin = Positive(c, "nmpc.model_spin_rate_rad_s");
   return s;
 }
 
@@ -247,51 +214,6 @@ physics::WindFieldParams GustWind(const Config& c, const StudyConfig& s) {
     throw;
   }
   return w;
-}
-
-diagrams::FlightStackParams ReadStack(const Config& c, const SpinnerParams& vehicle,
-                                      const StudyConfig& s) {
-  diagrams::FlightStackParams p = diagrams::FlightStackParamsFor(vehicle, s.model_spin);
-  p.nmpc.rate_hz = Positive(c, "nmpc.rate_hz");
-  // After the state sensor's first sample (its rate is checked positive by ReadStateSensor).
-  p.nmpc.start_offset_s = s.start_s + 1.0 / std::max(c.GetDouble("state_sensor.rate_hz"), 1e-3);
-  p.nmpc.max_iterations = c.GetInt("nmpc.max_iterations");
-  if (p.nmpc.max_iterations < 1) c.ThrowInvalid("nmpc.max_iterations", "must be >= 1");
-  p.nmpc.max_solve_time_s = c.GetDouble("nmpc.max_solve_time_s");
-  if (!(p.nmpc.max_solve_time_s >= 0.0)) c.ThrowInvalid("nmpc.max_solve_time_s", "must be >= 0");
-  p.use_indi = c.GetBool("indi.enabled");
-  p.indi.update_rate_hz = Positive(c, "indi.update_rate_hz");
-  try {
-    systems::ValidateNmpcParams(p.nmpc);
-  } catch (const std::invalid_argument& e) {
-    MapInvalid(c, "nmpc", e);
-  }
-  if (p.use_indi) {
-    try {
-      systems::ValidateIndiParams(p.indi);
-    } catch (const std::invalid_argument& e) {
-      MapInvalid(c, "indi", e);
-    }
-  }
-  return p;
-}
-
-systems::StateSensorParams ReadStateSensor(const Config& c) {
-  systems::StateSensorParams p;
-  p.rate_hz = c.GetDouble("state_sensor.rate_hz");
-  p.sigma_position_m = c.GetDouble("state_sensor.sigma_position_m");
-  p.sigma_position_drift_m = c.GetDouble("state_sensor.sigma_position_drift_m");
-  p.position_drift_time_s = c.GetDouble("state_sensor.position_drift_time_s");
-  p.sigma_velocity_m_s = c.GetDouble("state_sensor.sigma_velocity_m_s");
-  p.sigma_attitude_rad = c.GetDouble("state_sensor.sigma_attitude_rad");
-  p.sigma_rate_rad_s = c.GetDouble("state_sensor.sigma_rate_rad_s");
-  p.sigma_rate_bias_rad_s = c.GetDouble("state_sensor.sigma_rate_bias_rad_s");
-  try {
-    systems::StateSensor check(p);
-  } catch (const std::invalid_argument& e) {
-    MapInvalid(c, "state_sensor", e);
-  }
-  return p;
 }
 
 // --- One flight ---------------------------------------------------------------------------
@@ -436,15 +358,6 @@ Metrics Evaluate(const Flight& f, const StudyConfig& s) {
   return m;
 }
 
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (static_cast<double>(v.size()) - 1.0);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
 // --- The study ------------------------------------------------------------------------------
 
 int Run(const examples::StudyOptions& options) {
@@ -452,8 +365,8 @@ int Run(const examples::StudyOptions& options) {
   const SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const StudyConfig s = ReadStudy(config);
   const physics::WindFieldParams gust = GustWind(config, s);
-  const diagrams::FlightStackParams stack = ReadStack(config, vehicle, s);
-  const systems::StateSensorParams sensor = ReadStateSensor(config);
+  const diagrams::FlightStackParams stack = examples::LoadFlightStackParams(config, vehicle);
+  const systems::StateSensorParams sensor = examples::LoadStateSensorParams(config);
   const bool progress = !options.quiet();
   const auto wall0 = std::chrono::steady_clock::now();
 
@@ -482,11 +395,7 @@ int Run(const examples::StudyOptions& options) {
   results.Set("still_air.recovery_time_s", c.recovery_s);
   results.Set("still_air.nmpc_failures", static_cast<long long>(still.failures));
   results.Set("nmpc_failures", static_cast<long long>(gusted.failures + still.failures));
-  results.Set("nmpc_solve_ms.median", Percentile(solve_ms, 0.5));
-  results.Set("nmpc_solve_ms.p99", Percentile(solve_ms, 0.99));
-  results.Set("nmpc_solve_ms.max",
-              solve_ms.empty() ? 0.0 : *std::max_element(solve_ms.begin(), solve_ms.end()));
-  results.Set("nmpc_solve_ms.solves", static_cast<long long>(solve_ms.size()));
+  examples::SetSolveTimeStats(&results, "nmpc", solve_ms, 1e3 / stack.nmpc.rate_hz);
   results.Set("mean_yaw_rate_rad_s", g.mean_yaw_rate);
   results.Set("goals.max_deviation_below_paper", g.max_m < s.paper_max);
   results.Set("goals.mean_deviation_below_paper", g.mean_m < s.paper_mean);
@@ -575,8 +484,8 @@ int Run(const examples::StudyOptions& options) {
                 g.recovered ? "" : " (not recovered)", s.paper_recovery);
     std::printf("  still air: max %.3f m, mean %.3f m; NMPC failures %.0f; solve median %.2f ms, "
                 "p99 %.2f ms; yaw rate %.2f rad/s\n",
-                c.max_m, c.mean_m, gusted.failures + still.failures, Percentile(solve_ms, 0.5),
-                Percentile(solve_ms, 0.99), g.mean_yaw_rate);
+                c.max_m, c.mean_m, gusted.failures + still.failures, examples::Percentile(solve_ms, 0.5),
+                examples::Percentile(solve_ms, 0.99), g.mean_yaw_rate);
   }
   return 0;
 }

@@ -33,8 +33,10 @@
 #include "diagrams/spinner/flight_stack.h"
 #include "diagrams/spinner/simulated_vehicle.h"
 #include "examples/support/csv_writer.h"
+#include "examples/support/flight_config.h"
 #include "examples/support/progress_bar.h"
 #include "examples/support/results.h"
+#include "examples/support/statistics.h"
 #include "examples/support/study_options.h"
 #include "physics/spinner_plant.h"
 #include "systems/planning/lemniscate.h"
@@ -59,36 +61,6 @@ constexpr const char* kStudyYaml = R"(study:
   integrator: rk4
   step_s: 0.001
   ablation: true                         # also fly trial 1 without INDI
-controller:
-  nmpc:
-    rate_hz: 100.0
-    horizon_stages: 20                   # paper
-    stage_dt_s: 0.05                     # paper
-    exact_hessian: false                 # false: Gauss-Newton
-    # CPU-time limit per solve. In virtual time a long solve delays nothing, so the study
-    # allows a few periods and reports the solves over one period (nmpc_over_budget) instead
-    # of letting the machine's load decide the flight; the real-time executor uses one period.
-    max_solve_time_s: 0.05
-    model_spin_rate_rad_s: 9.3           # the steady spin of the 30 mm plates (paper, Fig. 5)
-    q_position: [100.0, 100.0, 800.0]    # Table III
-    q_tilt: [60.0, 60.0]
-    q_velocity: [1.0, 1.0, 1.0]
-    q_tilt_rate: [1.0, 1.0, 1.0]
-    q_thrust: [1.0, 1.0, 1.0]
-  indi:
-    update_rate_hz: 500.0
-    filter_cutoff_hz: 30.0
-    filter_damping: 0.7
-sensors:
-  state:                                 # systems/sensors/state_sensor.h
-    rate_hz: 200.0
-    sigma_position_m: 0.01
-    sigma_position_drift_m: 0.02
-    position_drift_time_s: 5.0
-    sigma_velocity_m_s: 0.02
-    sigma_attitude_rad: 0.005236
-    sigma_rate_rad_s: 0.005
-    sigma_rate_bias_rad_s: 0.002
 )";
 
 const examples::StudySpec& Spec() {
@@ -97,7 +69,7 @@ const examples::StudySpec& Spec() {
       "Lemniscate tracking at 2.0 m/s peak (paper Sec. IV-B): three trials of NMPC + INDI on "
       "the full plant with sensor noise; RMS and maximum position errors (Eqs. 15-16), NMPC "
       "solve times, and an ablation without INDI.",
-      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml};
+      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml + std::string(examples::FlightConfigYaml())};
   return spec;
 }
 
@@ -120,7 +92,6 @@ struct StudyConfig {
   double offset_m = 0.1, step_s = 1e-3;
   std::string integrator;
   bool ablation = true;
-  double model_spin = 9.3;
   diagrams::FlightStackParams stack;
   systems::StateSensorParams state;
 };
@@ -145,45 +116,12 @@ StudyConfig Read(const Config& c, const SpinnerParams& vehicle) {
   s.integrator = c.GetString("study.integrator");
   s.step_s = Positive(c, "study.step_s");
   s.ablation = c.GetBool("study.ablation");
-  s.model_spin = Positive(c, "controller.nmpc.model_spin_rate_rad_s");
-
-  diagrams::FlightStackParams gains;
-  systems::NmpcParams& n = gains.nmpc;
-  n.rate_hz = Positive(c, "controller.nmpc.rate_hz");
-  n.horizon_stages = static_cast<int>(Positive(c, "controller.nmpc.horizon_stages"));
-  n.stage_dt_s = Positive(c, "controller.nmpc.stage_dt_s");
-  n.exact_hessian = c.GetBool("controller.nmpc.exact_hessian");
-  n.max_solve_time_s = Positive(c, "controller.nmpc.max_solve_time_s");
-  n.q_position = Vec3(c, "controller.nmpc.q_position");
-  const std::vector<double> tilt = c.GetDoubles("controller.nmpc.q_tilt");
-  if (tilt.size() != 2) c.ThrowInvalid("controller.nmpc.q_tilt", "needs 2 values");
-  n.q_tilt = Eigen::Vector2d(tilt[0], tilt[1]);
-  n.q_velocity = Vec3(c, "controller.nmpc.q_velocity");
-  n.q_tilt_rate = Vec3(c, "controller.nmpc.q_tilt_rate");
-  n.q_thrust = Vec3(c, "controller.nmpc.q_thrust");
-  gains.indi.update_rate_hz = Positive(c, "controller.indi.update_rate_hz");
-  gains.indi.filter_cutoff_hz = Positive(c, "controller.indi.filter_cutoff_hz");
-  gains.indi.filter_damping = Positive(c, "controller.indi.filter_damping");
-
-  systems::StateSensorParams& st = s.state;
-  st.rate_hz = Positive(c, "sensors.state.rate_hz");
-  st.sigma_position_m = c.GetDouble("sensors.state.sigma_position_m");
-  st.sigma_position_drift_m = c.GetDouble("sensors.state.sigma_position_drift_m");
-  st.position_drift_time_s = Positive(c, "sensors.state.position_drift_time_s");
-  st.sigma_velocity_m_s = c.GetDouble("sensors.state.sigma_velocity_m_s");
-  st.sigma_attitude_rad = c.GetDouble("sensors.state.sigma_attitude_rad");
-  st.sigma_rate_rad_s = c.GetDouble("sensors.state.sigma_rate_rad_s");
-  st.sigma_rate_bias_rad_s = c.GetDouble("sensors.state.sigma_rate_bias_rad_s");
-  // The NMPC's first solve one state sample after t = 0 (the sensor's first sample).
-  gains.nmpc.start_offset_s = 1.0 / st.rate_hz;
+  s.stack = examples::LoadFlightStackParams(c, vehicle);
+  s.state = examples::LoadStateSensorParams(c);
   try {
-    s.stack = diagrams::FlightStackParamsFor(vehicle, s.model_spin, gains);
-    systems::ValidateNmpcParams(s.stack.nmpc);
-    systems::ValidateIndiParams(s.stack.indi);
     systems::planning::ValidateLemniscateParams(s.lemniscate);
-    systems::StateSensor check(s.state);
   } catch (const std::invalid_argument& e) {
-    c.ThrowInvalid("controller", e.what());
+    c.ThrowInvalid("study", e.what());
   }
   return s;
 }
@@ -279,15 +217,6 @@ Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t see
   return f;
 }
 
-double Percentile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const size_t i = static_cast<size_t>(std::floor(pos));
-  const size_t j = std::min(i + 1, v.size() - 1);
-  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
-}
-
 int Run(const examples::StudyOptions& options) {
   const Config& config = options.config();
   const SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
@@ -297,7 +226,7 @@ int Run(const examples::StudyOptions& options) {
 
   std::vector<Flight> flights;
   for (int i = 0; i < s.trials; ++i) {
-    flights.push_back(Fly(vehicle, s, options.seed() * 1000 + static_cast<std::uint64_t>(i), true,
+    flights.push_back(Fly(vehicle, s, options.seed() * 1000 + static_cast<std::uint64_t>(i), s.stack.use_indi,
                           "trial " + std::to_string(i + 1), progress));
   }
   Flight direct;
@@ -317,21 +246,14 @@ int Run(const examples::StudyOptions& options) {
   results.Set("rms_error_m", rms);
   results.Set("max_error_m", max);
   results.Set("paper_rms_error_m", s.paper);
-  results.Set("nmpc_solve_ms.median", Percentile(all_ms, 0.5));
-  results.Set("nmpc_solve_ms.p99", Percentile(all_ms, 0.99));
-  results.Set("nmpc_solve_ms.max", Percentile(all_ms, 1.0));
-  results.Set("nmpc_solve_ms.solves", static_cast<double>(all_ms.size()));
+  examples::SetSolveTimeStats(&results, "nmpc", all_ms, 1e3 / s.stack.nmpc.rate_hz);
   results.Set("nmpc_failures", failures);
-  results.Set("nmpc_iterations.median", Percentile(all_iterations, 0.5));
-  results.Set("nmpc_iterations.max", Percentile(all_iterations, 1.0));
+  results.Set("nmpc_iterations.median", examples::Percentile(all_iterations, 0.5));
+  results.Set("nmpc_iterations.max", examples::Percentile(all_iterations, 1.0));
   std::vector<double> statuses;
   for (const Flight& f : flights) statuses.insert(statuses.end(), f.failure_status.begin(), f.failure_status.end());
   results.Set("nmpc_failure_status", statuses);
-  const double budget_ms = 1e3 / s.stack.nmpc.rate_hz;
-  results.Set("nmpc_over_budget",
-              static_cast<double>(std::count_if(all_ms.begin(), all_ms.end(),
-                                                [budget_ms](double ms) { return ms > budget_ms; })));
-  results.Set("nmpc_budget_ms", budget_ms);
+
   results.Set("mean_yaw_rate_rad_s", yaw);
   if (s.ablation) {
     results.Set("ablation.nmpc_only", direct.rms);
@@ -440,7 +362,7 @@ int Run(const examples::StudyOptions& options) {
                   flights[i].failures);
     }
     std::printf("track: NMPC solve median %.2f ms, p99 %.2f ms, max %.2f ms over %zu solves\n",
-                Percentile(all_ms, 0.5), Percentile(all_ms, 0.99), Percentile(all_ms, 1.0),
+                examples::Percentile(all_ms, 0.5), examples::Percentile(all_ms, 0.99), examples::Percentile(all_ms, 1.0),
                 all_ms.size());
     if (s.ablation) std::printf("track: ablation RMS NMPC only %.3f m vs NMPC + INDI %.3f m\n", direct.rms, flights.front().rms);
   }

@@ -49,4 +49,25 @@ void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle
   builder->Connect(*stack.rpm_cmd, vehicle.plant->get_rpm_cmd_input_port());
 }
 
+void ConnectFlightStackToPlant(systems::DiagramBuilder* builder, const physics::SpinnerPlant& plant,
+                               const FlightStack& stack) {
+  builder->Connect(plant.get_state_output_port(), *stack.state);
+  if (stack.gyro != nullptr)
+    builder->Connect(plant.get_angular_velocity_body_output_port(), *stack.gyro);
+  if (stack.rpm_meas != nullptr) builder->Connect(plant.get_rotor_rpm_output_port(), *stack.rpm_meas);
+  if (stack.accel != nullptr) builder->Connect(plant.get_specific_force_output_port(), *stack.accel);
+  builder->Connect(*stack.rpm_cmd, plant.get_rpm_cmd_input_port());
+}
+
+double SetTrimmedSpinningHover(const physics::SpinnerPlant& plant, systems::Context* plant_context,
+                               const Eigen::Vector3d& position_m) {
+  const double spin = plant.CalcSteadyYawRate();
+  physics::SpinnerState s;
+  s.p_W = position_m;
+  s.w_B = Eigen::Vector3d(0.0, 0.0, spin);
+  s.rotor_rpm = plant.CalcHoverTrimRpm(spin);
+  plant.SetSpinnerState(plant_context, s);
+  return spin;
+}
+
 }  // namespace spinner::diagrams

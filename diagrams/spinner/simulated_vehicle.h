@@ -57,4 +57,17 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
 void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle& vehicle,
                         const FlightStack& stack);
 
+/// Connects the stack to the plant's true signals instead (ideal sensors: the state, the
+/// body rates, the rotor speeds, the accelerometer at the CoM) and its rpm_cmd to the plant:
+/// the controller alone, for tests and benchmarks. The plant's wind input is left to the
+/// caller.
+void ConnectFlightStackToPlant(systems::DiagramBuilder* builder, const physics::SpinnerPlant& plant,
+                               const FlightStack& stack);
+
+/// Puts the plant (its own context) in the quasi-static spinning hover at `position_m`:
+/// level, yaw 0, at rest but for the steady spin SpinnerPlant::CalcSteadyYawRate(), rotors at
+/// CalcHoverTrimRpm for it. Returns the spin rate, rad/s.
+double SetTrimmedSpinningHover(const physics::SpinnerPlant& plant, systems::Context* plant_context,
+                               const Eigen::Vector3d& position_m);
+
 }  // namespace spinner::diagrams

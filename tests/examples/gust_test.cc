@@ -33,7 +33,7 @@ std::string ReadFile(const std::filesystem::path& path) {
 // The NMPC's per-solve CPU limit is lifted (default: one period) so that the failure count
 // checks convergence, not how loaded the CI machine is.
 const std::string kShort =
-    " --set study.duration_s=8 --set study.gust_on_s=2 --set nmpc.max_solve_time_s=0.2";
+    " --set study.duration_s=8 --set study.gust_on_s=2 --set controller.nmpc.max_solve_time_s=0.2";
 
 void ExpectFiniteNumbers(const nlohmann::json& j, const std::string& path) {
   if (j.is_object()) {
@@ -102,10 +102,10 @@ TEST(GustExampleTest, BadConfigKeyExitsWithStatus2NamingIt) {
   EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.fan_diameter_m=-0.5", err), 2);
   EXPECT_NE(ReadFile(err).find("study.fan_diameter_m"), std::string::npos) << ReadFile(err);
   EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.integrator=euler2", err), 2);
-  EXPECT_EQ(RunStudy("--out " + out.string() + " --set nmpc.rate_hz=0", err), 2);
-  EXPECT_NE(ReadFile(err).find("nmpc.rate_hz"), std::string::npos) << ReadFile(err);
-  EXPECT_EQ(RunStudy("--out " + out.string() + " --set state_sensor.sigma_position_m=-1", err), 2);
-  EXPECT_NE(ReadFile(err).find("state_sensor.sigma_position_m"), std::string::npos) << ReadFile(err);
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set controller.nmpc.rate_hz=0", err), 2);
+  EXPECT_NE(ReadFile(err).find("controller.nmpc.rate_hz"), std::string::npos) << ReadFile(err);
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set sensors.state.sigma_position_m=-1", err), 2);
+  EXPECT_NE(ReadFile(err).find("sensors.state.sigma_position_m"), std::string::npos) << ReadFile(err);
   EXPECT_EQ(RunStudy("--help"), 0);
   std::filesystem::remove(err);
 }

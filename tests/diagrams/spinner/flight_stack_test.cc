@@ -1,4 +1,5 @@
 #include "diagrams/spinner/flight_stack.h"
+#include "diagrams/spinner/simulated_vehicle.h"
 
 #include <gtest/gtest.h>
 
@@ -40,20 +41,11 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
   auto* air = builder.AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
   builder.Connect(air->get_output_port(0), plant->get_wind_input_port());
   const FlightStack stack = AddFlightStack(&builder, trajectory, params);
-  builder.Connect(plant->get_state_output_port(), *stack.state);
-  // Truth for every sensor: body rates, rotor speeds, the ideal accelerometer at the CoM.
-  if (stack.gyro) builder.Connect(plant->get_angular_velocity_body_output_port(), *stack.gyro);
-  if (stack.rpm_meas) builder.Connect(plant->get_rotor_rpm_output_port(), *stack.rpm_meas);
-  if (stack.accel) builder.Connect(plant->get_specific_force_output_port(), *stack.accel);
-  builder.Connect(*stack.rpm_cmd, plant->get_rpm_cmd_input_port());
+  ConnectFlightStackToPlant(&builder, *plant, stack);  // truth for every sensor
   auto diagram = builder.Build();
   systems::Simulator sim(*diagram);
-  const double spin = plant->CalcSteadyYawRate();
-  physics::SpinnerState s0;
-  s0.p_W = trajectory->Eval(0.0).position;
-  s0.w_B = Eigen::Vector3d(0, 0, spin);
-  s0.rotor_rpm = plant->CalcHoverTrimRpm(spin);
-  plant->SetSpinnerState(&diagram->GetMutableSubsystemContext(*plant, &sim.get_mutable_context()), s0);
+  SetTrimmedSpinningHover(*plant, &diagram->GetMutableSubsystemContext(*plant, &sim.get_mutable_context()),
+                          trajectory->Eval(0.0).position);
   systems::IntegratorConfig config;
   config.step = 1e-3;
   sim.set_integrator(systems::MakeIntegrator("rk4", config));

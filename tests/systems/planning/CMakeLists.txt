@@ -1,7 +1,7 @@
 # tests/systems/planning: trajectories, flatness and the source block (issue 6, item 4),
-# one binary. allocation_counter.cc interposes malloc for the whole binary: a test here
-# that counts allocations includes allocation_counter.h rather than interposing again.
+# one binary. tests/test_utilities/allocation_counter.cc interposes malloc for the whole
+# binary: a test here that counts allocations includes its header.
 spinner_test(NAME planning_test
-  SOURCES allocation_counter.cc lemniscate_test.cc flatness_test.cc trajectory_source_test.cc
+  SOURCES ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc lemniscate_test.cc flatness_test.cc trajectory_source_test.cc
           minco_trajectory_test.cc
   DEPS spinner_systems_planning)

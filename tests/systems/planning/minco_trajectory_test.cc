@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "optimization/time_allocation.h"
-#include "tests/systems/planning/allocation_counter.h"
+#include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::planning {

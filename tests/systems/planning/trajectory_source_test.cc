@@ -9,7 +9,7 @@
 
 #include "systems/planning/hover_trajectory.h"
 #include "systems/planning/lemniscate.h"
-#include "tests/systems/planning/allocation_counter.h"
+#include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::planning {

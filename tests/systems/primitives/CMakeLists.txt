@@ -6,5 +6,5 @@ spinner_test(NAME primitives_test
   DEPS spinner_systems_primitives spinner_simulator spinner_diagrams GTest::gmock)
 # Interposes malloc to count allocations, so it is a binary of its own.
 spinner_test(NAME primitives_allocation_test
-  SOURCES allocation_test.cc
+  SOURCES allocation_test.cc ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc
   DEPS spinner_systems_primitives spinner_simulator spinner_diagrams)

@@ -1,6 +1,7 @@
 // The primitives' Calc methods, and a simulation of them with a reserved log,
-// allocate nothing. malloc itself is interposed (Eigen allocates with malloc,
-// not operator new) and counts calls while a CountAllocations scope is open.
+// allocate nothing. malloc itself is interposed (tests/test_utilities/allocation_counter.h:
+// Eigen allocates with malloc, not operator new) and counts calls while a CountAllocations
+// scope is open.
 
 #include <atomic>
 #include <cstddef>
@@ -23,51 +24,12 @@
 #include "systems/primitives/saturation.h"
 #include "systems/primitives/vector_log.h"
 #include "systems/primitives/zero_order_hold.h"
-
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void __libc_free(void* p);
-}
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-void Count() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(std::size_t size) {
-  Count();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  Count();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  Count();
-  return __libc_realloc(p, size);
-}
-void free(void* p) { __libc_free(p); }
-}
+#include "tests/test_utilities/allocation_counter.h"
 
 namespace spinner::systems {
 namespace {
 
-/// Counts the heap allocations made while it lives.
-class CountAllocations {
- public:
-  CountAllocations() {
-    g_allocations = 0;
-    g_counting = true;
-  }
-  ~CountAllocations() { g_counting = false; }
-  long count() const { return g_allocations.load(); }
-};
+using ::spinner::testing::CountAllocations;
 
 TEST(AllocationTest, TheCounterSeesEigenAndNew) {
   CountAllocations counter;

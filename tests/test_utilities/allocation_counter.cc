@@ -1,4 +1,4 @@
-#include "tests/systems/planning/allocation_counter.h"
+#include "tests/test_utilities/allocation_counter.h"
 
 #include <atomic>
 #include <cstddef>

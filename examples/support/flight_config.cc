@@ -1,0 +1,148 @@
+#include "examples/support/flight_config.h"
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace spinner::examples {
+namespace {
+
+constexpr const char* kYaml = R"(controller:
+  nmpc:                                  # systems/controllers/nmpc.h
+    rate_hz: 100.0
+    horizon_stages: 20                   # paper
+    stage_dt_s: 0.05                     # paper
+    exact_hessian: false                 # false: Gauss-Newton (the exact one is ~8x slower)
+    # Wall-clock limit per solve. In virtual time a slow solve delays nothing, so a study
+    # allows several periods and reports the solves over one period (nmpc_over_budget)
+    # rather than letting the machine's load decide the flight; 0: one period (real time).
+    max_solve_time_s: 0.05
+    max_iterations: 30
+    tolerance: 1.0e-4                    # Ipopt tol (acceptable at 100x)
+    model_spin_rate_rad_s: 9.3           # the model's yaw damping from this spin (30 mm plates)
+    q_position: [100.0, 100.0, 800.0]    # Table III
+    q_tilt: [60.0, 60.0]
+    q_velocity: [1.0, 1.0, 1.0]
+    q_tilt_rate: [1.0, 1.0, 1.0]
+    q_thrust: [1.0, 1.0, 1.0]
+  indi:                                  # systems/controllers/indi.h
+    enabled: true                        # false: the NMPC drives the motors (ThrustToRpm)
+    update_rate_hz: 500.0
+    filter_cutoff_hz: 30.0
+    filter_damping: 0.7
+  disturbance_observer:                  # systems/controllers/disturbance_observer.h
+    enabled: true
+    cutoff_hz: 1.0
+    max_accel_m_s2: 5.0
+sensors:
+  state:                                 # systems/sensors/state_sensor.h: the estimate's stand-in
+    rate_hz: 200.0
+    sigma_position_m: 0.01
+    sigma_position_drift_m: 0.02
+    position_drift_time_s: 5.0
+    sigma_velocity_m_s: 0.02
+    sigma_attitude_rad: 0.005236
+    sigma_rate_rad_s: 0.005
+    sigma_rate_bias_rad_s: 0.002
+)";
+
+template <int N>
+Eigen::Matrix<double, N, 1> Fixed(const Config& c, const std::string& key) {
+  const std::vector<double> v = c.GetDoubles(key);
+  if (static_cast<int>(v.size()) != N) c.ThrowInvalid(key, "needs " + std::to_string(N) + " values");
+  Eigen::Matrix<double, N, 1> out;
+  for (int i = 0; i < N; ++i) out[i] = v[static_cast<size_t>(i)];
+  return out;
+}
+
+int WholeNumber(const Config& c, const std::string& key) {
+  const double v = c.GetDouble(key);
+  if (!(v >= 1.0) || v != static_cast<double>(static_cast<int>(v)))
+    c.ThrowInvalid(key, "must be a whole number >= 1");
+  return static_cast<int>(v);
+}
+
+// A block's "Params: <field> ..." message mapped to the key under `prefix`, if it names one.
+[[noreturn]] void Rethrow(const Config& c, const std::string& prefix, const std::invalid_argument& e) {
+  const std::string what = e.what();
+  size_t start = what.find(": ");
+  if (start != std::string::npos) {
+    start += 2;
+    if (what.compare(start, 10, "parameter ") == 0) start += 10;
+    const std::string field = what.substr(start, what.find(' ', start) - start);
+    if (c.Has(prefix + "." + field)) c.ThrowInvalid(prefix + "." + field, what.substr(start));
+  }
+  c.ThrowInvalid(prefix, what);
+}
+
+}  // namespace
+
+std::string_view FlightConfigYaml() { return kYaml; }
+
+diagrams::FlightStackParams LoadFlightStackParams(const Config& c,
+                                                  const physics::SpinnerParams& vehicle) {
+  diagrams::FlightStackParams gains;
+  systems::NmpcParams& n = gains.nmpc;
+  n.rate_hz = c.GetDouble("controller.nmpc.rate_hz");
+  n.horizon_stages = WholeNumber(c, "controller.nmpc.horizon_stages");
+  n.stage_dt_s = c.GetDouble("controller.nmpc.stage_dt_s");
+  n.exact_hessian = c.GetBool("controller.nmpc.exact_hessian");
+  n.max_solve_time_s = c.GetDouble("controller.nmpc.max_solve_time_s");
+  n.max_iterations = WholeNumber(c, "controller.nmpc.max_iterations");
+  n.tolerance = c.GetDouble("controller.nmpc.tolerance");
+  n.q_position = Fixed<3>(c, "controller.nmpc.q_position");
+  n.q_tilt = Fixed<2>(c, "controller.nmpc.q_tilt");
+  n.q_velocity = Fixed<3>(c, "controller.nmpc.q_velocity");
+  n.q_tilt_rate = Fixed<3>(c, "controller.nmpc.q_tilt_rate");
+  n.q_thrust = Fixed<3>(c, "controller.nmpc.q_thrust");
+  const double state_rate = c.GetDouble("sensors.state.rate_hz");
+  if (!(state_rate > 0.0)) c.ThrowInvalid("sensors.state.rate_hz", "must be positive");
+  n.start_offset_s = 1.0 / state_rate;
+  gains.use_indi = c.GetBool("controller.indi.enabled");
+  gains.indi.update_rate_hz = c.GetDouble("controller.indi.update_rate_hz");
+  gains.indi.filter_cutoff_hz = c.GetDouble("controller.indi.filter_cutoff_hz");
+  gains.indi.filter_damping = c.GetDouble("controller.indi.filter_damping");
+  gains.use_disturbance_observer = c.GetBool("controller.disturbance_observer.enabled");
+  gains.disturbance.cutoff_hz = c.GetDouble("controller.disturbance_observer.cutoff_hz");
+  gains.disturbance.max_accel_m_s2 = c.GetDouble("controller.disturbance_observer.max_accel_m_s2");
+  gains.disturbance.rate_hz = state_rate;
+  const double spin = c.GetDouble("controller.nmpc.model_spin_rate_rad_s");
+  if (!(spin > 0.0)) c.ThrowInvalid("controller.nmpc.model_spin_rate_rad_s", "must be positive");
+  diagrams::FlightStackParams p = diagrams::FlightStackParamsFor(vehicle, spin, gains);
+  try {
+    systems::ValidateNmpcParams(p.nmpc);
+  } catch (const std::invalid_argument& e) {
+    Rethrow(c, "controller.nmpc", e);
+  }
+  try {
+    systems::ValidateIndiParams(p.indi);
+  } catch (const std::invalid_argument& e) {
+    Rethrow(c, "controller.indi", e);
+  }
+  try {
+    systems::ValidateDisturbanceObserverParams(p.disturbance);
+  } catch (const std::invalid_argument& e) {
+    Rethrow(c, "controller.disturbance_observer", e);
+  }
+  return p;
+}
+
+systems::StateSensorParams LoadStateSensorParams(const Config& c) {
+  systems::StateSensorParams p;
+  p.rate_hz = c.GetDouble("sensors.state.rate_hz");
+  p.sigma_position_m = c.GetDouble("sensors.state.sigma_position_m");
+  p.sigma_position_drift_m = c.GetDouble("sensors.state.sigma_position_drift_m");
+  p.position_drift_time_s = c.GetDouble("sensors.state.position_drift_time_s");
+  p.sigma_velocity_m_s = c.GetDouble("sensors.state.sigma_velocity_m_s");
+  p.sigma_attitude_rad = c.GetDouble("sensors.state.sigma_attitude_rad");
+  p.sigma_rate_rad_s = c.GetDouble("sensors.state.sigma_rate_rad_s");
+  p.sigma_rate_bias_rad_s = c.GetDouble("sensors.state.sigma_rate_bias_rad_s");
+  try {
+    systems::StateSensor check(p);
+  } catch (const std::invalid_argument& e) {
+    Rethrow(c, "sensors.state", e);
+  }
+  return p;
+}
+
+}  // namespace spinner::examples
