@@ -30,10 +30,11 @@ struct Flight {
 // The plant flown by the stack on its true state (no sensors), from a trimmed spinning hover
 // at the trajectory's start.
 Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool use_indi,
-           double duration_s, double t_eval_from) {
+           double duration_s, double t_eval_from, bool use_observer = true) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
   FlightStackParams params = FlightStackParamsFor(vehicle, 9.3);
   params.use_indi = use_indi;
+  params.use_disturbance_observer = use_observer;
   // No timing in tests: a loaded machine must not turn a slow solve into a fallback.
   params.nmpc.max_solve_time_s = 1.0;
   systems::DiagramBuilder builder;
@@ -70,9 +71,6 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
     ms.push_back(stats[systems::NmpcStats::kSolveMs]);
     f.failures = stats[systems::NmpcStats::kFailures];
     f.solves = stats[systems::NmpcStats::kSolves];
-    if (std::fmod(t + 1e-9, 1.0) < 0.01)
-      std::printf("t %.2f err %.3f p %.2f %.2f %.2f w_z %.2f fails %.0f\n", t, e, p.x(), p.y(), p.z(),
-                  plant->GetSpinnerState(c).w_B.z(), f.failures);
   }
   f.rms = std::sqrt(sum / std::max(n, 1));
   std::sort(ms.begin(), ms.end());
@@ -95,8 +93,26 @@ TEST(FlightStackTest, FliesALemniscateSegment) {
   const Flight f = Fly(lemniscate, true, 8.0, 0.0);
   std::printf("lemniscate rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms median %.2f\n", f.rms, f.max,
               f.failures, f.solves, f.max_solve_ms, f.median_solve_ms);
-  EXPECT_LT(f.rms, 0.13);
+  // The bound is 0.13 m (better than the paper's best trial); with the true state the
+  // stack flies ~0.004 m, so a regression shows long before the bound.
+  EXPECT_LT(f.rms, 0.02);
+  EXPECT_LT(f.max, 0.04);
   EXPECT_EQ(f.failures, 0);
+}
+
+// The plant is richer than the NMPC's model (plates, rotor drag, inflow, gyroscopics): the
+// disturbance observer measures what the model misses, the NMPC alone leaves it as error; and
+// the NMPC can also drive the motors without INDI (the ablation's other arm).
+TEST(FlightStackTest, TheObserverRemovesTheModelMismatchAndTheAblationFlies) {
+  auto lemniscate = std::make_shared<systems::planning::Lemniscate>(systems::planning::LemniscateParams{});
+  const Flight with = Fly(lemniscate, true, 6.0, 2.0);
+  const Flight without = Fly(lemniscate, true, 6.0, 2.0, /*use_observer=*/false);
+  const Flight nmpc_only = Fly(lemniscate, false, 6.0, 2.0);
+  std::printf("rms with observer %.4f, without %.4f, NMPC only %.4f\n", with.rms, without.rms,
+              nmpc_only.rms);
+  EXPECT_LT(with.rms, 0.5 * without.rms);
+  EXPECT_LT(nmpc_only.rms, 0.05);
+  EXPECT_EQ(with.failures + without.failures + nmpc_only.failures, 0);
 }
 
 }  // namespace
