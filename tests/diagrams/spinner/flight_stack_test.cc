@@ -15,6 +15,7 @@
 #include "physics/spinner_plant.h"
 #include "systems/planning/hover_trajectory.h"
 #include "systems/planning/lemniscate.h"
+#include "systems/planning/minco_trajectory.h"
 #include "systems/primitives/constant.h"
 
 namespace spinner::diagrams {
@@ -97,6 +98,29 @@ TEST(FlightStackTest, FliesALemniscateSegment) {
   // stack flies ~0.004 m, so a regression shows long before the bound.
   EXPECT_LT(f.rms, 0.02);
   EXPECT_LT(f.max, 0.04);
+  EXPECT_EQ(f.failures, 0);
+}
+
+// The planner's path (MINCO minimum snap through waypoints, trapezoidal timing, the flat
+// reference of the same source block) is flown like the lemniscate.
+TEST(FlightStackTest, FliesAMincoWaypointPath) {
+  Eigen::Matrix3Xd waypoints(3, 5);
+  waypoints << 0.0, 2.0, 3.0, 1.0, 0.0,  //
+      0.0, 0.0, 2.0, 3.0, 1.0,           //
+      1.0, 1.3, 1.5, 1.2, 1.0;
+  systems::planning::MincoTrajectoryOptions options;
+  options.order = 4;
+  options.start_time_s = 0.5;
+  options.time_allocation.max_velocity_m_s = 1.5;
+  options.time_allocation.max_acceleration_m_s2 = 1.5;
+  options.time_allocation.time_scale = 2.1875;  // keeps each rest-to-rest piece within both limits
+  std::shared_ptr<const systems::planning::Trajectory> path =
+      systems::planning::MakeMincoTrajectory(waypoints, options);
+  const double end = path->end_time();
+  const Flight f = Fly(path, true, end + 1.0, 0.0);
+  std::printf("minco path %.1f s: rms %.4f max %.4f failures %.0f\n", end, f.rms, f.max, f.failures);
+  EXPECT_LT(f.rms, 0.02);
+  EXPECT_LT(f.max, 0.05);
   EXPECT_EQ(f.failures, 0);
 }
 
