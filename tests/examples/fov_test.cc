@@ -8,26 +8,21 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/test_utilities/run_study.h"
+
 namespace {
 
-std::filesystem::path Binary() { return std::filesystem::path(SPINNER_BIN_DIR) / "spinner-fov"; }
-
 int RunStudy(const std::string& args, const std::filesystem::path& log) {
-  const std::string cmd = Binary().string() + " --quiet " + args + " >" + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return ::spinner::testing::RunStudyBinary("spinner-fov", args, log);
 }
 
-std::string Read(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+using ::spinner::testing::ReadFile;
 
 TEST(FovExampleTest, SpinningWidensTheFieldOfView) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-fov-test";
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
-  ASSERT_EQ(RunStudy("--set garage.duration_s=2 --out " + out.string(), out / "log.txt"), 0) << Read(out / "log.txt");
+  ASSERT_EQ(RunStudy("--set garage.duration_s=2 --out " + out.string(), out / "log.txt"), 0) << ReadFile(out / "log.txt");
   std::ifstream in(out / "results.json");
   const auto r = nlohmann::json::parse(in);
 
@@ -74,9 +69,9 @@ TEST(FovExampleTest, BadConfigurationIsAOneLineErrorNamingTheKey) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-fov-test-bad";
   std::filesystem::create_directories(out);
   EXPECT_EQ(RunStudy("--set sphere.duration_s=0.5 --out " + out.string(), out / "log.txt"), 2);
-  EXPECT_NE(Read(out / "log.txt").find("sphere.duration_s"), std::string::npos) << Read(out / "log.txt");
+  EXPECT_NE(ReadFile(out / "log.txt").find("sphere.duration_s"), std::string::npos) << ReadFile(out / "log.txt");
   EXPECT_EQ(RunStudy("--set lidar.tilt=3 --out " + out.string(), out / "log.txt"), 2);
-  EXPECT_NE(Read(out / "log.txt").find("lidar.tilt"), std::string::npos);
+  EXPECT_NE(ReadFile(out / "log.txt").find("lidar.tilt"), std::string::npos);
   std::filesystem::remove_all(out);
 }
 

@@ -12,23 +12,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/test_utilities/run_study.h"
+
 namespace {
 
-std::filesystem::path Binary() { return std::filesystem::path(SPINNER_BIN_DIR) / "spinner-gust"; }
-
-int RunStudy(const std::string& args, const std::filesystem::path& stderr_file = "/dev/null") {
-  const std::string cmd =
-      Binary().string() + " --quiet " + args + " >/dev/null 2>" + stderr_file.string();
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+int RunStudy(const std::string& args, const std::filesystem::path& log = "/dev/null") {
+  return ::spinner::testing::RunStudyBinary("spinner-gust", args, log);
 }
-
-std::string ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using ::spinner::testing::ReadFile;
 
 // The NMPC's per-solve CPU limit is lifted (default: one period) so that the failure count
 // checks convergence, not how loaded the CI machine is.

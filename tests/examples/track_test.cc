@@ -8,27 +8,21 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tests/test_utilities/run_study.h"
+
 namespace {
 
-std::filesystem::path Binary() { return std::filesystem::path(SPINNER_BIN_DIR) / "spinner-track"; }
-
 int RunStudy(const std::string& args, const std::filesystem::path& log) {
-  const std::string cmd = Binary().string() + " --quiet " + args + " >" + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return ::spinner::testing::RunStudyBinary("spinner-track", args, log);
 }
-
-std::string Read(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
+using ::spinner::testing::ReadFile;
 
 TEST(TrackExampleTest, OneLapOfTheLemniscateTracksWithinTheBound) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-track-test";
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
   ASSERT_EQ(RunStudy("--set study.trials=1 --set study.laps=1 --out " + out.string(), out / "log.txt"), 0)
-      << Read(out / "log.txt");
+      << ReadFile(out / "log.txt");
   std::ifstream in(out / "results.json");
   const auto r = nlohmann::json::parse(in);
   ASSERT_EQ(r.at("rms_error_m").size(), 1u);
@@ -54,9 +48,9 @@ TEST(TrackExampleTest, ABadKeyIsNamedAndExitsWithStatusTwo) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-track-bad";
   std::filesystem::create_directories(out);
   EXPECT_EQ(RunStudy("--set controller.nmpc.rate_hzz=50 --out " + out.string(), out / "log.txt"), 2);
-  EXPECT_NE(Read(out / "log.txt").find("controller.nmpc.rate_hzz"), std::string::npos) << Read(out / "log.txt");
+  EXPECT_NE(ReadFile(out / "log.txt").find("controller.nmpc.rate_hzz"), std::string::npos) << ReadFile(out / "log.txt");
   EXPECT_EQ(RunStudy("--set controller.nmpc.rate_hz=-5 --out " + out.string(), out / "log.txt"), 2);
-  EXPECT_NE(Read(out / "log.txt").find("controller.nmpc.rate_hz"), std::string::npos) << Read(out / "log.txt");
+  EXPECT_NE(ReadFile(out / "log.txt").find("controller.nmpc.rate_hz"), std::string::npos) << ReadFile(out / "log.txt");
 }
 
 }  // namespace
