@@ -1,0 +1,6 @@
+# tests/systems/estimators: LiDAR-inertial odometry (issue 7), one binary.
+# tests/test_utilities/allocation_counter.cc interposes malloc for the whole binary.
+spinner_test(NAME estimators_test
+  SOURCES ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc imu_propagation_test.cc deskew_test.cc
+  DEPS spinner_systems_estimators spinner_systems_sensors spinner_simulator spinner_diagrams
+       spinner_systems_primitives)
