@@ -1,5 +1,6 @@
-# systems/hardware: the hardware backend's wire codecs (issue 8) -- MAVLink 2 framing,
+# systems/hardware: the hardware backend -- MAVLink v2 codec, UDP transport, the FCU blocks (issue 8).
 # CRC, signing (SHA-256 from OpenSSL's libcrypto, private) and the messages we speak.
 spinner_library(NAME spinner_systems_hardware
-  SOURCES mavlink_crc.cc mavlink_messages.cc mavlink_frame.cc
+  SOURCES mavlink_crc.cc mavlink_messages.cc mavlink_frame.cc udp_transport.cc mavlink_link.cc fcu_blocks.cc
+  DEPS spinner_systems_framework
   PRIVATE_DEPS OpenSSL::Crypto)

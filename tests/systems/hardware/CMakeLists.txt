@@ -1,6 +1,6 @@
 # tests/systems/hardware: the MAVLink 2 codec (issue 8), one binary.
 spinner_test(NAME hardware_test
-  SOURCES mavlink_test.cc
+  SOURCES mavlink_test.cc udp_fcu_test.cc
   DEPS spinner_systems_hardware)
 
 # The independent peer (issue 8): the npm package node-mavlink (pinned by peer/package.json and

@@ -1,0 +1,74 @@
+#pragma once
+/// @file
+/// UdpTransport: a non-blocking UDP socket for MAVLink (and any datagram protocol).
+///
+/// @code
+///   bind_address:bind_port  <----- datagrams ----->  remote_address:remote_port
+///   (port 0: ephemeral,                              (empty remote_address: reply to
+///    see local_port())                                the last sender)
+/// @endcode
+/// IPv4 ("127.0.0.1") and IPv6 ("::1") numeric addresses; the remote must be of the
+/// bind address's family. Send() is one sendto(), Receive() one recvfrom() with
+/// MSG_DONTWAIT semantics (the socket is O_NONBLOCK): neither ever waits. A datagram
+/// longer than the caller's buffer is cut to it and counted (truncated_datagrams()).
+/// Nothing is allocated per datagram: addresses live in fixed sockaddr_storage members.
+/// Errors throw std::runtime_error naming the address and the errno text. One thread
+/// at a time.
+
+#include <sys/socket.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "systems/hardware/byte_transport.h"
+
+namespace spinner::systems::hardware {
+
+struct UdpTransportParams {
+  std::string bind_address = "127.0.0.1";
+  int bind_port = 0;               ///< 0: an ephemeral port (local_port() tells which)
+  std::string remote_address;      ///< empty: reply to whoever sent last
+  int remote_port = 0;             ///< required (1..65535) when remote_address is set
+};
+
+class UdpTransport final : public ByteTransport {
+ public:
+  /// Opens and binds the socket. Throws std::invalid_argument naming the parameter for a
+  /// malformed address or port, std::runtime_error (address and errno text) if the socket
+  /// cannot be made or bound.
+  explicit UdpTransport(const UdpTransportParams& params);
+  ~UdpTransport() override;
+
+  bool Send(const std::uint8_t* data, std::size_t size) override;
+  std::size_t Receive(std::uint8_t* buffer, std::size_t capacity) override;
+
+  const UdpTransportParams& params() const { return params_; }
+  /// The bound port (the ephemeral one the kernel chose when bind_port was 0).
+  int local_port() const { return local_port_; }
+  /// True once a remote is known (configured, or a datagram has arrived).
+  bool has_remote() const { return has_remote_; }
+  /// Sets (or replaces) the fixed remote; throws like the constructor.
+  void SetRemote(const std::string& address, int port);
+
+  std::uint64_t datagrams_sent() const { return sent_; }
+  std::uint64_t datagrams_received() const { return received_; }
+  /// Sends that could not go out now (no remote yet, or EAGAIN/ENOBUFS).
+  std::uint64_t send_dropped() const { return send_dropped_; }
+  std::uint64_t truncated_datagrams() const { return truncated_; }
+
+ private:
+  std::string Where() const;
+
+  UdpTransportParams params_;
+  int fd_ = -1;
+  int family_ = 0;
+  int local_port_ = 0;
+  bool fixed_remote_ = false;
+  bool has_remote_ = false;
+  sockaddr_storage remote_{};
+  socklen_t remote_length_ = 0;
+  std::uint64_t sent_ = 0, received_ = 0, send_dropped_ = 0, truncated_ = 0;
+};
+
+}  // namespace spinner::systems::hardware
