@@ -1,0 +1,8 @@
+# tests/diagrams/realtime
+
+# The real-time executor (issue 8, item 1).
+spinner_test(NAME realtime_test SOURCES realtime_executor_test.cc
+  DEPS spinner_realtime spinner_diagrams)
+# The loop allocates nothing (replaces the global operator new: its own binary).
+spinner_test(NAME realtime_limit_malloc_test SOURCES realtime_limit_malloc_test.cc
+  DEPS spinner_realtime spinner_diagrams)
