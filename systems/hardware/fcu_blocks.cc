@@ -53,12 +53,13 @@ void FcuImuSource::Update(const Context& context, DiscreteValues* next) const {
   Eigen::VectorXd& x = next->get_mutable_vector(0);
   if (static_cast<double>(r.count) == x[kImuCount]) return;
   const HighresImu& m = r.message;
+  const double flip = params_.frd_to_flu ? -1.0 : 1.0;  // FRD -> B: y and z negated
   x[0] = m.xgyro;
-  x[1] = m.ygyro;
-  x[2] = m.zgyro;
+  x[1] = flip * m.ygyro;
+  x[2] = flip * m.zgyro;
   x[3] = m.xacc;
-  x[4] = m.yacc;
-  x[5] = m.zacc;
+  x[4] = flip * m.yacc;
+  x[5] = flip * m.zacc;
   x[kImuCount] = static_cast<double>(r.count);
   x[kImuTime] = r.time;
 }

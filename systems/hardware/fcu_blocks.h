@@ -26,9 +26,8 @@
 /// context time, then copies the link's newest message into its discrete state if a new one
 /// arrived; outputs depend on state (and time, for ages) only, never on inputs. An executor
 /// that learns a message has arrived may call the same Update at once (a "message arrived"
-/// trigger). Nothing waits. Values are copied field-exactly (float -> double), in the frame
-/// the FCU reports them in (HIGHRES_IMU is body FRD; the FCU or the emulator must send the
-/// flight stack's body frame). Ages are context time minus the time of the Poll that
+/// trigger). Nothing waits. Values are copied field-exactly (float -> double); FcuImuSource
+/// turns HIGHRES_IMU's body FRD into the flight stack's B by default (frd_to_flu). Ages are context time minus the time of the Poll that
 /// received the sample: +inf before the first one.
 ///
 /// With a signing key on the link, unsigned and wrongly signed frames are dropped by the
@@ -48,6 +47,11 @@ namespace spinner::systems::hardware {
 
 struct FcuImuSourceParams {
   double rate_hz = 400.0;  ///< polling rate
+  /// HIGHRES_IMU is in MAVLink's body frame FRD (x forward, y right, z down). true: the
+  /// outputs are in the flight stack's B (x forward, z along the thrust, up), i.e. y and z
+  /// negated (B = diag(1, -1, -1) FRD; at rest the accelerometer reads +g along z); false:
+  /// as sent.
+  bool frd_to_flu = true;
 };
 
 class FcuImuSource final : public LeafSystem {

@@ -211,12 +211,13 @@ TEST(FcuImuSourceTest, DecodesHighresImuFieldExactly) {
   ASSERT_TRUE(StepUntilCount(imu, imu.get_sample_count_output_port(), 1.0, context.get()));
   const Eigen::VectorXd gyro = imu.get_gyro_output_port().Eval(*context);
   const Eigen::VectorXd accel = imu.get_accel_output_port().Eval(*context);
+  // HIGHRES_IMU's FRD turned into the flight stack's B (frd_to_flu, the default).
   EXPECT_EQ(gyro[0], static_cast<double>(m.xgyro));
-  EXPECT_EQ(gyro[1], static_cast<double>(m.ygyro));
-  EXPECT_EQ(gyro[2], static_cast<double>(m.zgyro));
+  EXPECT_EQ(gyro[1], -static_cast<double>(m.ygyro));
+  EXPECT_EQ(gyro[2], -static_cast<double>(m.zgyro));
   EXPECT_EQ(accel[0], static_cast<double>(m.xacc));
-  EXPECT_EQ(accel[1], static_cast<double>(m.yacc));
-  EXPECT_EQ(accel[2], static_cast<double>(m.zacc));
+  EXPECT_EQ(accel[1], -static_cast<double>(m.yacc));
+  EXPECT_EQ(accel[2], -static_cast<double>(m.zacc));
   EXPECT_EQ(imu.get_sample_count_output_port().Eval(*context)[0], 1.0);
   EXPECT_EQ(imu.get_sample_age_output_port().Eval(*context)[0], 0.0);
 
@@ -324,6 +325,21 @@ TEST(FcuMotorSinkTest, AKeyedReceiverRejectsUnsignedAndWronglySignedCommands) {
     EXPECT_EQ(fcu.actuator_target().message.controls[0], 0.5f);
     EXPECT_EQ(fcu.dropped(), 0u);
   }
+}
+
+TEST(FcuImuSourceTest, WithoutTheFrameConversionValuesAreAsSent) {
+  LinkPair pair = MakePair();
+  FcuImuSourceParams params;
+  params.frd_to_flu = false;
+  const FcuImuSource imu(pair.jetson, params);
+  auto context = imu.CreateDefaultContext();
+  HighresImu m;
+  m.zacc = -9.80665f;  // FRD at rest: the specific force points up, -z
+  m.ygyro = 0.5f;
+  ASSERT_TRUE(pair.fcu->Send(m));
+  ASSERT_TRUE(StepUntilCount(imu, imu.get_sample_count_output_port(), 1.0, context.get()));
+  EXPECT_EQ(imu.get_accel_output_port().Eval(*context)[2], static_cast<double>(m.zacc));
+  EXPECT_EQ(imu.get_gyro_output_port().Eval(*context)[1], static_cast<double>(m.ygyro));
 }
 
 TEST(FcuImuSourceTest, WithSigningOnlyCorrectlySignedFramesReachTheOutputs) {
