@@ -1,7 +1,10 @@
 # tests/systems/hardware: the MAVLink 2 codec (issue 8), one binary.
+# livox_test casts simulated Lidar frames (spinner_systems_sensors) and counts allocations
+# (tests/test_utilities/allocation_counter.cc interposes malloc for the whole binary).
 spinner_test(NAME hardware_test
-  SOURCES mavlink_test.cc udp_fcu_test.cc
-  DEPS spinner_systems_hardware)
+  SOURCES mavlink_test.cc udp_fcu_test.cc livox_test.cc serial_transport_test.cc
+          ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc
+  DEPS spinner_systems_hardware spinner_systems_sensors)
 
 # The independent peer (issue 8): the npm package node-mavlink (pinned by peer/package.json and
 # peer/package-lock.json) reads our frames and writes frames for us. The fixture test installs
