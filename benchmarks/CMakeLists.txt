@@ -17,3 +17,10 @@ spinner_executable(NAME bench_nmpc SOURCES bench_nmpc.cc
 # RealtimeExecutor jitter at 400 Hz, idle and loaded (issue 8; a plain main, not Google Benchmark).
 spinner_executable(NAME bench_realtime SOURCES bench_realtime.cc
   DEPS spinner_realtime spinner_diagrams)
+# VoxelMap k-NN and frame insertion on a synthetic garage, and FitPlane (issue 7).
+spinner_executable(NAME bench_voxel_map SOURCES bench_voxel_map.cc
+  DEPS spinner_systems_estimators benchmark::benchmark)
+# LIO time per 20,000-point frame, spinning at 9.3 rad/s in the garage (issue 7).
+spinner_executable(NAME bench_lio SOURCES bench_lio.cc
+  DEPS spinner_systems_estimators spinner_systems_sensors spinner_systems_primitives spinner_simulator
+       spinner_diagrams spinner_physics benchmark::benchmark)

@@ -20,3 +20,7 @@ spinner_executable(NAME spinner-gust SOURCES gust.cc
 spinner_executable(NAME spinner-track SOURCES track.cc
   DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_sensors spinner_simulator
        spinner_diagrams spinner_physics spinner_deps_sundials_simbody)
+# Waypoint missions in the garage and the forest on LiDAR-inertial odometry (issue 7).
+spinner_executable(NAME spinner-navigate SOURCES navigate.cc
+  DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_sensors spinner_systems_planning
+       spinner_systems_estimators spinner_simulator spinner_diagrams spinner_physics spinner_deps_sundials_simbody)

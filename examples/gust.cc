@@ -36,7 +36,7 @@
 // (gusted flight, gust interval), wall_s.
 //
 // NMPC: 100 Hz, as spinner-track. Its time limit (nmpc.max_solve_time_s, wall clock per
-// solve) is 50 ms here: in virtual time a slow solve delays nothing, so the study does not let
+// solve) is 0.5 s here: in virtual time a slow solve delays nothing, so the study does not let
 // the machine's load turn slow solves into fallbacks; how many solves exceeded the real-time
 // budget of one period is reported (nmpc_over_budget), and bench_nmpc measures the solve
 // times on their own (median 3.6 ms, p99 5.0 ms on the lemniscate).
@@ -228,16 +228,21 @@ struct Flight {
 
 Flight Fly(const SpinnerParams& vehicle, const physics::WindFieldParams& wind,
            const systems::StateSensorParams& sensor, const diagrams::FlightStackParams& stack_params,
-           const StudyConfig& s, std::uint64_t seed, const std::string& label, bool progress) {
+           const StudyConfig& s, const physics::Scene* lio_scene, std::uint64_t seed, const std::string& label,
+           bool progress) {
   systems::DiagramBuilder builder;
   diagrams::SimulatedVehicleParams vp;
   vp.vehicle = vehicle;
   vp.wind = wind;
   vp.state = sensor;
   vp.seed = seed;
+  diagrams::FlightStackParams sp = stack_params;
+  if (lio_scene != nullptr) {
+    examples::PrepareLioFlight(*lio_scene, s.hover, SpinnerPlant(vehicle).CalcSteadyYawRate(), &vp, &sp);
+  }
   const diagrams::SimulatedVehicle v = diagrams::AddSimulatedVehicle(&builder, vp);
   auto hover = std::make_shared<systems::planning::HoverTrajectory>(s.hover);
-  const diagrams::FlightStack stack = diagrams::AddFlightStack(&builder, hover, stack_params);
+  const diagrams::FlightStack stack = diagrams::AddFlightStack(&builder, hover, sp);
   diagrams::ConnectFlightStack(&builder, v, stack);
   auto diagram = builder.Build();
 
@@ -370,8 +375,13 @@ int Run(const examples::StudyOptions& options) {
   const bool progress = !options.quiet();
   const auto wall0 = std::chrono::steady_clock::now();
 
-  const Flight gusted = Fly(vehicle, gust, sensor, stack, s, options.seed(), "gust", progress);
-  const Flight still = Fly(vehicle, physics::WindFieldParams{}, sensor, stack, s, options.seed(),
+  // With estimator = lio the vehicle hovers in lio_scene (the garage's aisle by default).
+  const bool lio = stack.estimator == diagrams::FlightStackParams::Estimator::kLio;
+  physics::Scene lio_scene;
+  if (lio) lio_scene = examples::LoadLioScene(config);
+  const physics::Scene* scene = lio ? &lio_scene : nullptr;
+  const Flight gusted = Fly(vehicle, gust, sensor, stack, s, scene, options.seed(), "gust", progress);
+  const Flight still = Fly(vehicle, physics::WindFieldParams{}, sensor, stack, s, scene, options.seed(),
                            "still air", progress);
   const Metrics g = Evaluate(gusted, s);
   const Metrics c = Evaluate(still, s);
@@ -381,6 +391,7 @@ int Run(const examples::StudyOptions& options) {
   // --- results.json -------------------------------------------------------------------------
   examples::Results results;
   results.Set("max_deviation_m", g.max_m);
+  results.Set("estimator", lio ? "lio" : "state_sensor");
   results.Set("mean_deviation_m", g.mean_m);
   results.Set("recovery_time_s", g.recovery_s);
   results.Set("recovered", g.recovered);

@@ -132,32 +132,35 @@ struct Flight {
   std::vector<double> yaw_rate, solve_ms, iterations;  // one per NMPC update
   std::vector<double> failure_status;      // NlpStatus (or -1) of each failed update
   double rms = 0, max = 0, mean_yaw_rate = 0, failures = 0, wall_s = 0;
+  double estimation_rms = 0;               // |p_est - p_true|, whole flight (the state feed's error)
   std::vector<double> window_errors;       // samples in [t1, t2]
 };
 
 Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t seed, bool use_indi,
-           const std::string& label, bool progress) {
+           const physics::Scene* lio_scene, const std::string& label, bool progress) {
   auto lemniscate = std::make_shared<systems::planning::Lemniscate>(s.lemniscate);
+  const double spin = physics::SpinnerPlant(vehicle).CalcSteadyYawRate();
+  const std::uint64_t key = systems::StreamKey(seed, 0x7a11);
+  Eigen::Vector3d offset;
+  for (int i = 0; i < 3; ++i)
+    offset[i] = s.offset_m * systems::GaussianFromBits(systems::RandomBits(key, static_cast<std::uint64_t>(i)));
+  const Eigen::Vector3d p0 = lemniscate->Eval(0.0).position + offset;
   systems::DiagramBuilder builder;
   diagrams::SimulatedVehicleParams vp;
   vp.vehicle = vehicle;
   vp.state = s.state;
   vp.seed = seed;
-  const diagrams::SimulatedVehicle v = diagrams::AddSimulatedVehicle(&builder, vp);
   diagrams::FlightStackParams sp = s.stack;
   sp.use_indi = use_indi;
+  if (lio_scene != nullptr) examples::PrepareLioFlight(*lio_scene, p0, spin, &vp, &sp);
+  const diagrams::SimulatedVehicle v = diagrams::AddSimulatedVehicle(&builder, vp);
   const diagrams::FlightStack stack = diagrams::AddFlightStack(&builder, lemniscate, sp);
   diagrams::ConnectFlightStack(&builder, v, stack);
   auto diagram = builder.Build();
 
   systems::Simulator sim(*diagram);
-  const double spin = v.plant->CalcSteadyYawRate();
   physics::SpinnerState s0;
-  const std::uint64_t key = systems::StreamKey(seed, 0x7a11);
-  Eigen::Vector3d offset;
-  for (int i = 0; i < 3; ++i)
-    offset[i] = s.offset_m * systems::GaussianFromBits(systems::RandomBits(key, static_cast<std::uint64_t>(i)));
-  s0.p_W = lemniscate->Eval(0.0).position + offset;
+  s0.p_W = p0;
   s0.w_B = Eigen::Vector3d(0.0, 0.0, spin);
   s0.rotor_rpm = v.plant->CalcHoverTrimRpm(spin);
   v.plant->SetSpinnerState(&diagram->GetMutableSubsystemContext(*v.plant, &sim.get_mutable_context()),
@@ -175,7 +178,8 @@ Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t see
   const auto& nmpc_context = diagram->GetSubsystemContext(*stack.nmpc, sim.get_context());
   examples::ProgressBar bar(label, end, progress);
   Flight f;
-  double solves = 0, sum2 = 0, yaw_sum = 0;
+  double solves = 0, sum2 = 0, yaw_sum = 0, est_sum2 = 0;
+  const systems::Context& estimate_context = diagram->GetSubsystemContext(stack.estimate->get_system(), sim.get_context());
   int n = 0;
   const auto wall0 = std::chrono::steady_clock::now();
   const int steps = static_cast<int>(std::floor(end / dt));
@@ -192,6 +196,8 @@ Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t see
     f.p_ref.push_back(ref);
     f.error.push_back(e);
     f.yaw_rate.push_back(x.w_B.z());
+    const Eigen::VectorXd& est = stack.estimate->Eval(estimate_context);
+    est_sum2 += (est.head<3>() - x.p_W).squaredNorm();
     const Eigen::VectorXd& stats = stack.nmpc->get_stats_output_port().Eval(nmpc_context);
     if (stats[systems::NmpcStats::kSolves] > solves) {
       solves = stats[systems::NmpcStats::kSolves];
@@ -213,6 +219,7 @@ Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t see
   f.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (n == 0) throw std::runtime_error("track: the evaluation window [t1, t2] is empty");
   f.rms = std::sqrt(sum2 / n);
+  f.estimation_rms = std::sqrt(est_sum2 / static_cast<double>(f.t.size()));
   f.mean_yaw_rate = yaw_sum / n;
   return f;
 }
@@ -223,14 +230,19 @@ int Run(const examples::StudyOptions& options) {
   const StudyConfig s = Read(config, vehicle);
   const bool progress = !options.quiet();
   const auto wall0 = std::chrono::steady_clock::now();
+  // With estimator = lio the lemniscate is flown in lio_scene (the garage's aisle by default).
+  const bool lio = s.stack.estimator == diagrams::FlightStackParams::Estimator::kLio;
+  physics::Scene lio_scene;
+  if (lio) lio_scene = examples::LoadLioScene(config);
+  const physics::Scene* scene = lio ? &lio_scene : nullptr;
 
   std::vector<Flight> flights;
   for (int i = 0; i < s.trials; ++i) {
     flights.push_back(Fly(vehicle, s, options.seed() * 1000 + static_cast<std::uint64_t>(i), s.stack.use_indi,
-                          "trial " + std::to_string(i + 1), progress));
+                          scene, "trial " + std::to_string(i + 1), progress));
   }
   Flight direct;
-  if (s.ablation) direct = Fly(vehicle, s, options.seed() * 1000, false, "nmpc only", progress);
+  if (s.ablation) direct = Fly(vehicle, s, options.seed() * 1000, false, scene, "nmpc only", progress);
 
   examples::Results results;
   std::vector<double> rms, max, all_ms, all_iterations;
@@ -244,6 +256,12 @@ int Run(const examples::StudyOptions& options) {
     all_iterations.insert(all_iterations.end(), f.iterations.begin(), f.iterations.end());
   }
   results.Set("rms_error_m", rms);
+  results.Set("estimator", lio ? "lio" : "state_sensor");
+  {
+    std::vector<double> est;
+    for (const Flight& f : flights) est.push_back(f.estimation_rms);
+    results.Set("estimation_rmse_m", est);
+  }
   results.Set("max_error_m", max);
   results.Set("paper_rms_error_m", s.paper);
   examples::SetSolveTimeStats(&results, "nmpc", all_ms, 1e3 / s.stack.nmpc.rate_hz);

@@ -16,6 +16,8 @@ column the x axis, by convention time `t` in seconds). Writes PNGs into OUT_DIR 
   - "xy": y lists columns in pairs [x1, y1, x2, y2, ...], each pair one trace in the plane
     (e.g. a reference and a flown path), drawn with equal axis scaling; rows with a gap in
     a pair are left out, so traces of different lengths can share a CSV; x is ignored;
+  - "map": as "xy", but the first pair is a point cloud (a map's top view) drawn as small grey
+    dots under the traces of the other pairs;
   - "violin": each y column is one distribution (e.g. the errors of one trial), drawn as a
     violin with its mean as a white point and +/-1 standard deviation as a black bar; x and
     logx are ignored, gaps left out;
@@ -58,7 +60,7 @@ UNITS = [
 
 MARKERS = ["o", "s", "^", "v", "D", "x", "+", "*", "P", "X", "<", ">"]
 
-KINDS = ("line", "xy", "violin")
+KINDS = ("line", "xy", "map", "violin")
 
 
 class DataError(Exception):
@@ -247,7 +249,7 @@ def check_figure(entry, index):
     if kind not in KINDS:
         raise DataError(f"{where} ({entry['file']}): unknown kind {kind!r} "
                         f"(expected {', '.join(KINDS)})")
-    if kind == "xy" and len(y) % 2:
+    if kind in ("xy", "map") and len(y) % 2:
         raise DataError(f"{where} ({entry['file']}): kind 'xy' needs y columns in pairs "
                         f"[x1, y1, x2, y2, ...]; got {len(y)} columns")
     return dict(entry, y=y, kind=kind)
@@ -280,7 +282,7 @@ def plot(directory, out_dir):
         if csv_path not in cache:
             cache[csv_path] = read_csv(csv_path)
         header, columns = cache[csv_path]
-        if fig.get("kind") in ("xy", "violin"):
+        if fig.get("kind") in ("xy", "map", "violin"):
             written.append(plot_columns(plt, out_dir, study, fig, header, columns))
             continue
         x = fig.get("x") or header[0]
@@ -336,13 +338,20 @@ def plot_columns(plt, out_dir, study, fig, header, columns):
     """An "xy" (traces in the plane) or "violin" (one distribution per column) figure."""
     y = fig["y"]
     check_columns(fig, header, columns, y)
-    logx = bool(fig.get("logx")) and fig["kind"] == "xy"
+    logx = bool(fig.get("logx")) and fig["kind"] in ("xy", "map")
     logy = bool(fig.get("logy"))
     out_path = os.path.join(out_dir, fig["file"])
     figure, ax = plt.subplots(figsize=(8, 4.5) if fig["kind"] == "violin" else (7, 6), dpi=120)
-    if fig["kind"] == "xy":
+    if fig["kind"] in ("xy", "map"):
         traces = 0
         for i in range(0, len(y), 2):
+            if fig["kind"] == "map" and i == 0:
+                pts = [(a, b) for a, b in zip(columns[y[0]], columns[y[1]])
+                       if not (math.isnan(a) or math.isnan(b))]
+                if pts:
+                    ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=0.3, c="0.6",
+                               linewidths=0, label="map", rasterized=True)
+                continue
             xs, ys = [], []
             for a, b in zip(columns[y[i]], columns[y[i + 1]]):
                 if math.isnan(a) or math.isnan(b) or (logx and a <= 0) or (logy and b <= 0):

@@ -56,7 +56,15 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
   auto* state_in = builder->AddNamedSystem<systems::PassThrough>("state_in", 13);
   auto* rpm_in = builder->AddNamedSystem<systems::PassThrough>("rpm_in", 3);
   builder->Connect(state_in->get_output_port(0), stack.nmpc->get_state_input_port());
-  stack.state = &state_in->get_input_port(0);
+  stack.estimate = &state_in->get_output_port(0);
+  if (params.estimator == FlightStackParams::Estimator::kLio) {
+    stack.lio = builder->AddNamedSystem<systems::estimators::LidarInertialOdometry>("lio", params.lio);
+    builder->Connect(stack.lio->get_state_output_port(), state_in->get_input_port(0));
+    stack.lidar_imu = &stack.lio->get_imu_input_port();
+    stack.point_cloud = &stack.lio->get_point_cloud_input_port();
+  } else {
+    stack.state = &state_in->get_input_port(0);
+  }
   bool rpm_used = false;
   if (params.use_disturbance_observer) {
     stack.disturbance = builder->AddNamedSystem<systems::DisturbanceObserver>(

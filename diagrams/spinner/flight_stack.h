@@ -16,7 +16,14 @@
 /// port is null in FlightStack). With use_disturbance_observer = false the NMPC's disturbance
 /// input is a constant zero and accel is not used (null).
 ///
-/// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"),
+/// With `lio` set (FlightStackParams::estimator = kLio), the stack estimates its own state:
+/// a LidarInertialOdometry ("lio") reads the LiDAR's IMU (imu_stamped, in the IMU's frame)
+/// and the LiDAR's frames (point_cloud) and feeds state_in; the stack's state input is then
+/// null (nothing from outside reaches the controller but the sensors), and the estimate is
+/// on `estimate`. This is the paper's configuration (FAST-LIVO2 on board, no external
+/// positioning), the same for the simulated and the hardware vehicle.
+///
+/// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"), "lio" (with kLio),
 /// "disturbance_observer" (or "no_disturbance"), and the fan-outs "state_in" and "rpm_in"
 /// (PassThroughs, so that the stack has one input per signal). Every output of the stack
 /// depends on discrete state only, so closing the loop through a plant whose outputs have no
@@ -30,6 +37,7 @@
 #include "systems/controllers/indi.h"
 #include "systems/controllers/nmpc.h"
 #include "systems/controllers/thrust_to_rpm.h"
+#include "systems/estimators/lidar_inertial_odometry.h"
 #include "systems/planning/flatness.h"
 #include "systems/planning/trajectory.h"
 #include "systems/planning/trajectory_source.h"
@@ -43,6 +51,11 @@ struct FlightStackParams {
   systems::planning::FlatnessParams flatness;
   bool use_indi = true;
   bool use_disturbance_observer = true;
+  /// kExternal: the state comes in on `state` (a StateSensor, or ground truth); kLio: the
+  /// stack's own LidarInertialOdometry with `lio`.
+  enum class Estimator { kExternal, kLio };
+  Estimator estimator = Estimator::kExternal;
+  systems::estimators::LidarInertialOdometryParams lio;
 };
 
 /// The controllers' and the observer's vehicle fields (mass, g, J, D, rotor positions and
@@ -59,8 +72,12 @@ struct FlightStack {
   systems::Indi* indi = nullptr;                 ///< null without INDI
   systems::ThrustToRpm* thrust_to_rpm = nullptr; ///< null with INDI
   systems::DisturbanceObserver* disturbance = nullptr;  ///< null without the observer
+  systems::estimators::LidarInertialOdometry* lio = nullptr;  ///< null with kExternal
   // Where the vehicle connects.
-  const systems::InputPort* state = nullptr;     ///< [13] p, q_WB, v_W, w_B
+  const systems::InputPort* state = nullptr;     ///< [13] p, q_WB, v_W, w_B (null with kLio)
+  const systems::InputPort* lidar_imu = nullptr;    ///< [7] t, gyro, accel of the LiDAR's IMU (kLio)
+  const systems::InputPort* point_cloud = nullptr;  ///< PointCloud frames (kLio)
+  const systems::OutputPort* estimate = nullptr;    ///< [13] the state the controllers use
   const systems::InputPort* gyro = nullptr;      ///< [3] rad/s, B (null without INDI)
   const systems::InputPort* rpm_meas = nullptr;  ///< [3] rev/min (null without INDI and observer)
   const systems::InputPort* accel = nullptr;     ///< [3] m/s^2, B (null without the observer)

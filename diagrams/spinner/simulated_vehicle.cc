@@ -35,12 +35,45 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
   builder->Connect(v.plant->get_acceleration_output_port(), v.imu->get_acceleration_input_port());
   builder->Connect(v.plant->get_rotor_rpm_output_port(), v.rpm_sensor->get_input_port(0));
   builder->Connect(v.plant->get_state_output_port(), v.state_sensor->get_input_port(0));
+  if (params.scene != nullptr) {
+    systems::LidarParams lidar = params.lidar;
+    lidar.seed = params.seed * 4 + (1ull << 40);  // streams apart from the other sensors'
+    v.lidar = builder->AddNamedSystem<systems::Lidar>("lidar", *params.scene, lidar);
+    systems::ImuParams lidar_imu = params.lidar_imu;
+    systems::SetMid360ImuMount(lidar.p_BS_m, lidar.q_BS, &lidar_imu);
+    lidar_imu.seed = params.seed * 4 + (2ull << 40);
+    lidar_imu.gravity_W = imu.gravity_W;
+    v.lidar_imu = builder->AddNamedSystem<systems::Imu>("lidar_imu", lidar_imu);
+    builder->Connect(v.plant->get_pose_output_port(), v.lidar->get_pose_input_port());
+    builder->Connect(v.plant->get_pose_output_port(), v.lidar_imu->get_pose_input_port());
+    builder->Connect(v.plant->get_velocity_output_port(), v.lidar_imu->get_velocity_input_port());
+    builder->Connect(v.plant->get_acceleration_output_port(), v.lidar_imu->get_acceleration_input_port());
+  }
   return v;
+}
+
+void SetLioMounts(const SimulatedVehicleParams& params, systems::estimators::LidarInertialOdometryParams* lio) {
+  systems::ImuParams imu = params.lidar_imu;
+  systems::SetMid360ImuMount(params.lidar.p_BS_m, params.lidar.q_BS, &imu);
+  lio->q_BI = imu.q_BI;
+  lio->p_BI_m = imu.p_BI_m;
+  const Eigen::Isometry3d X_BI = Eigen::Translation3d(imu.p_BI_m) * imu.q_BI;
+  const Eigen::Isometry3d X_BS = Eigen::Translation3d(params.lidar.p_BS_m) * params.lidar.q_BS.normalized();
+  lio->filter.X_IL = X_BI.inverse(Eigen::Isometry) * X_BS;
 }
 
 void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle& vehicle,
                         const FlightStack& stack) {
-  builder->Connect(vehicle.state_sensor->get_output_port(0), *stack.state);
+  if (stack.lio != nullptr) {
+    if (vehicle.lidar == nullptr) {
+      throw std::invalid_argument("ConnectFlightStack: the flight stack estimates with LIO but the vehicle has no "
+                                  "LiDAR (SimulatedVehicleParams::scene is null)");
+    }
+    builder->Connect(vehicle.lidar->get_point_cloud_output_port(), *stack.point_cloud);
+    builder->Connect(vehicle.lidar_imu->get_imu_stamped_output_port(), *stack.lidar_imu);
+  } else {
+    builder->Connect(vehicle.state_sensor->get_output_port(0), *stack.state);
+  }
   if (stack.gyro != nullptr) builder->Connect(vehicle.imu->get_gyro_output_port(), *stack.gyro);
   if (stack.accel != nullptr)
     builder->Connect(vehicle.imu->get_accel_output_port(), *stack.accel);

@@ -14,6 +14,14 @@
 /// The IMU here is the flight controller's (mounted at the CoM, axes along B), not the
 /// LiDAR's. Systems are named "plant", "wind", "imu", "rpm_sensor", "state_sensor". Every
 /// sensor output depends on discrete state only.
+///
+/// With a scene (SimulatedVehicleParams::scene), the Mid-360 is added too: "lidar" (Embree,
+/// 10 Hz frames) and its built-in IMU "lidar_imu" (200 Hz, at its place in the sensor), the
+/// inputs of a flight stack with its own estimator (FlightStackParams::Estimator::kLio):
+/// @code
+///   [SpinnerPlant] --pose--> [Lidar in scene] --point_cloud-->
+///                  --pose, velocity, acceleration--> [Imu: Mid-360's] --imu_stamped-->
+/// @endcode
 
 #include <cstdint>
 
@@ -22,7 +30,10 @@
 #include "physics/spinner_params.h"
 #include "physics/spinner_plant.h"
 #include "physics/wind_field.h"
+#include "physics/scene.h"
+#include "systems/estimators/lidar_inertial_odometry.h"
 #include "systems/sensors/imu.h"
+#include "systems/sensors/lidar.h"
 #include "systems/sensors/rpm_sensor.h"
 #include "systems/sensors/state_sensor.h"
 
@@ -34,8 +45,13 @@ struct SimulatedVehicleParams {
   systems::ImuParams imu = BodyImuParams();
   systems::RpmSensorParams rpm;
   systems::StateSensorParams state;
-  /// Seeds every noise source (wind turbulence, IMU, RPM, state) with its own stream.
+  /// Seeds every noise source (wind turbulence, IMUs, RPM, state, LiDAR) with its own stream.
   std::uint64_t seed = 1;
+  /// The world the LiDAR sees; null: no LiDAR. Must outlive the diagram.
+  const physics::Scene* scene = nullptr;
+  systems::LidarParams lidar;
+  /// The Mid-360's IMU; its mount is set from `lidar`'s (SetMid360ImuMount).
+  systems::ImuParams lidar_imu;
 
   /// ImuParams defaults with the mount at the CoM along B (the FCU's IMU).
   static systems::ImuParams BodyImuParams();
@@ -47,13 +63,21 @@ struct SimulatedVehicle {
   systems::Imu* imu = nullptr;
   systems::RpmSensor* rpm_sensor = nullptr;
   systems::StateSensor* state_sensor = nullptr;
+  systems::Lidar* lidar = nullptr;      ///< null without a scene
+  systems::Imu* lidar_imu = nullptr;    ///< null without a scene
 };
+
+/// The LIO's mounts for this vehicle's LiDAR and its IMU: X_BI (the Mid-360 IMU's, as
+/// AddSimulatedVehicle mounts it) and X_IL = X_BI^-1 X_BS.
+void SetLioMounts(const SimulatedVehicleParams& params, systems::estimators::LidarInertialOdometryParams* lio);
 
 /// Adds and wires the vehicle (file comment); rpm_cmd is left for the caller.
 SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
                                      const SimulatedVehicleParams& params);
 
-/// Connects the stack's inputs to the vehicle's sensors and its rpm_cmd to the plant.
+/// Connects the stack's inputs to the vehicle's sensors and its rpm_cmd to the plant: the
+/// state sensor to `state`, or, for a stack with its own LIO, the LiDAR and its IMU (throws
+/// std::invalid_argument if the vehicle has no LiDAR then).
 void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle& vehicle,
                         const FlightStack& stack);
 

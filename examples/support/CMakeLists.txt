@@ -17,6 +17,8 @@ spinner_library(NAME spinner_examples_support
     suggest.cc
     integration_problem.cc
     spinner_hover.cc
+    scene_clearance.cc
+    forest_route.cc
   DEPS nlohmann_json::nlohmann_json spinner_simulator spinner_physics spinner_systems_primitives
        spinner_systems_controllers spinner_diagrams_spinner
   PRIVATE_DEPS yaml-cpp)

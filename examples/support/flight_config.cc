@@ -4,6 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "physics/scene_generators.h"
+#include "systems/estimators/lio_filter.h"
+
 namespace spinner::examples {
 namespace {
 
@@ -14,9 +17,10 @@ constexpr const char* kYaml = R"(controller:
     stage_dt_s: 0.05                     # paper
     exact_hessian: false                 # false: Gauss-Newton (the exact one is ~8x slower)
     # Wall-clock limit per solve. In virtual time a slow solve delays nothing, so a study
-    # allows several periods and reports the solves over one period (nmpc_over_budget)
-    # rather than letting the machine's load decide the flight; 0: one period (real time).
-    max_solve_time_s: 0.05
+    # allows many periods (0.05 s was not enough with four processes on two cores) and
+    # reports the solves over one period (nmpc_over_budget) rather than letting the
+    # machine's load decide the flight; 0: one period (real time, spinner-fly's default).
+    max_solve_time_s: 0.5
     max_iterations: 30
     tolerance: 1.0e-4                    # Ipopt tol (acceptable at 100x)
     model_spin_rate_rad_s: 9.3           # the model's yaw damping from this spin (30 mm plates)
@@ -34,6 +38,26 @@ constexpr const char* kYaml = R"(controller:
     enabled: true
     cutoff_hz: 1.0
     max_accel_m_s2: 5.0
+# What the controllers fly on: state_sensor (truth + estimator-like noise: sensors.state) or
+# lio (the stack's own LiDAR-inertial odometry on the simulated Mid-360 and its IMU; nothing
+# from the ground truth reaches the controller but the start pose, which defines the map's
+# frame). A study without a scene of its own flies in lio_scene then.
+estimator: state_sensor
+lio:                                     # systems/estimators/lio_filter.h
+  scan_leaf_m: 0.3
+  map_leaf_m: 0.2
+  map_voxel_m: 1.0
+  map_radius_m: 60.0
+  max_iterations: 4
+  num_neighbors: 5
+  max_neighbor_distance_m: 1.0
+  plane_threshold_m: 0.1
+  point_sigma_m: 0.0316                  # FAST-LIO2's LASER_POINT_COV = 0.001 m^2
+  min_range_m: 0.4
+  max_range_m: 40.0
+lio_scene:                               # for studies without a scene (spinner-track, -gust)
+  name: garage                           # physics/scene_generators.h, default options
+  origin_m: [26.0, 7.5, 0.0]             # the study's origin in the garage (an aisle's middle)
 sensors:
   state:                                 # systems/sensors/state_sensor.h: the estimate's stand-in
     rate_hz: 200.0
@@ -106,6 +130,29 @@ diagrams::FlightStackParams LoadFlightStackParams(const Config& c,
   gains.disturbance.cutoff_hz = c.GetDouble("controller.disturbance_observer.cutoff_hz");
   gains.disturbance.max_accel_m_s2 = c.GetDouble("controller.disturbance_observer.max_accel_m_s2");
   gains.disturbance.rate_hz = state_rate;
+  const std::string estimator = c.GetString("estimator");
+  if (estimator == "lio") {
+    gains.estimator = diagrams::FlightStackParams::Estimator::kLio;
+  } else if (estimator != "state_sensor") {
+    c.ThrowInvalid("estimator", "must be state_sensor or lio, got '" + estimator + "'");
+  }
+  systems::estimators::LioParams& lio = gains.lio.filter;
+  lio.scan_leaf_m = c.GetDouble("lio.scan_leaf_m");
+  lio.map.leaf_size_m = c.GetDouble("lio.map_leaf_m");
+  lio.map.voxel_size_m = c.GetDouble("lio.map_voxel_m");
+  lio.map_radius_m = c.GetDouble("lio.map_radius_m");
+  lio.max_iterations = WholeNumber(c, "lio.max_iterations");
+  lio.num_neighbors = WholeNumber(c, "lio.num_neighbors");
+  lio.max_neighbor_distance_m = c.GetDouble("lio.max_neighbor_distance_m");
+  lio.plane_threshold_m = c.GetDouble("lio.plane_threshold_m");
+  lio.point_sigma_m = c.GetDouble("lio.point_sigma_m");
+  lio.min_range_m = c.GetDouble("lio.min_range_m");
+  lio.max_range_m = c.GetDouble("lio.max_range_m");
+  try {
+    systems::estimators::LioFilter check(lio);
+  } catch (const std::invalid_argument& e) {
+    Rethrow(c, "lio", e);
+  }
   const double spin = c.GetDouble("controller.nmpc.model_spin_rate_rad_s");
   if (!(spin > 0.0)) c.ThrowInvalid("controller.nmpc.model_spin_rate_rad_s", "must be positive");
   diagrams::FlightStackParams p = diagrams::FlightStackParamsFor(vehicle, spin, gains);
@@ -143,6 +190,38 @@ systems::StateSensorParams LoadStateSensorParams(const Config& c) {
     Rethrow(c, "sensors.state", e);
   }
   return p;
+}
+
+void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, double spin_rad_s,
+                      diagrams::SimulatedVehicleParams* vehicle, diagrams::FlightStackParams* stack) {
+  if (stack->estimator != diagrams::FlightStackParams::Estimator::kLio) return;
+  vehicle->scene = &scene;
+  diagrams::SetLioMounts(*vehicle, &stack->lio);
+  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(13);
+  x0.head<3>() = p0_m;
+  x0[3] = 1.0;
+  x0[12] = spin_rad_s;
+  stack->lio.initial_state = x0;
+}
+
+physics::Scene LoadLioScene(const Config& c) {
+  const std::string name = c.GetString("lio_scene.name");
+  const Eigen::Vector3d origin = Fixed<3>(c, "lio_scene.origin_m");
+  std::vector<physics::TriangleMesh> meshes;
+  if (name == "garage") {
+    meshes = physics::MakeGarageMeshes(physics::GarageOptions{});
+  } else if (name == "forest") {
+    meshes = physics::MakeForestMeshes(physics::ForestOptions{});
+  } else {
+    c.ThrowInvalid("lio_scene.name", "must be garage or forest, got '" + name + "'");
+  }
+  physics::Scene scene;
+  for (physics::TriangleMesh& m : meshes) {
+    for (Eigen::Vector3f& v : m.vertices) v -= origin.cast<float>();
+    scene.AddMesh(std::move(m));
+  }
+  scene.Commit();
+  return scene;
 }
 
 }  // namespace spinner::examples

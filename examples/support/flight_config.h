@@ -10,6 +10,10 @@
 ///            q_position [3], q_tilt [2], q_velocity [3], q_tilt_rate [3], q_thrust [3]
 ///     indi:  enabled, update_rate_hz, filter_cutoff_hz, filter_damping
 ///     disturbance_observer: enabled, cutoff_hz, max_accel_m_s2
+///   estimator: state_sensor | lio
+///   lio:   scan_leaf_m, map_leaf_m, map_voxel_m, map_radius_m, max_iterations, num_neighbors,
+///          max_neighbor_distance_m, plane_threshold_m, point_sigma_m, min_range_m, max_range_m
+///   lio_scene: name (garage | forest), origin_m [3]
 ///   sensors:
 ///     state: rate_hz, sigma_position_m, sigma_position_drift_m, position_drift_time_s,
 ///            sigma_velocity_m_s, sigma_attitude_rad, sigma_rate_rad_s, sigma_rate_bias_rad_s
@@ -22,7 +26,9 @@
 #include <string_view>
 
 #include "diagrams/spinner/flight_stack.h"
+#include "diagrams/spinner/simulated_vehicle.h"
 #include "examples/support/config.h"
+#include "physics/scene.h"
 #include "physics/spinner_params.h"
 #include "systems/sensors/state_sensor.h"
 
@@ -35,6 +41,17 @@ std::string_view FlightConfigYaml();
 /// @throws ConfigError naming the key.
 diagrams::FlightStackParams LoadFlightStackParams(const Config& config,
                                                   const physics::SpinnerParams& vehicle);
+
+/// The world a study without its own scene flies in with estimator = lio: lio_scene.name's
+/// default scene, moved so that lio_scene.origin_m is the study's origin.
+physics::Scene LoadLioScene(const Config& config);
+
+/// For a flight with the stack's own LIO (stack->estimator == kLio; otherwise nothing changes):
+/// the vehicle gets `scene` (its LiDAR and the LiDAR's IMU), the LIO its mounts
+/// (diagrams::SetLioMounts) and its start: level at p0_m, at rest but for the spin w_z --
+/// the state SetTrimmedSpinningHover gives the plant (the map's frame is the start's).
+void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, double spin_rad_s,
+                      diagrams::SimulatedVehicleParams* vehicle, diagrams::FlightStackParams* stack);
 
 /// sensors.state.*. @throws ConfigError naming the key.
 systems::StateSensorParams LoadStateSensorParams(const Config& config);

@@ -138,18 +138,18 @@ void Results::AddFigure(const FigureSpec& figure) {
     throw std::invalid_argument("figure file '" + figure.file +
                                 "' must be a plain file name ending in .png");
   }
-  if (figure.kind != "line" && figure.kind != "xy" && figure.kind != "violin") {
+  if (figure.kind != "line" && figure.kind != "xy" && figure.kind != "map" && figure.kind != "violin") {
     throw std::invalid_argument("figure '" + figure.file + "': unknown kind '" + figure.kind +
-                                "' (expected line, xy or violin)");
+                                "' (expected line, xy, map or violin)");
   }
   const bool line = figure.kind == "line";
   if (figure.csv.empty() || (line && figure.x.empty()) || figure.y.empty()) {
     throw std::invalid_argument("figure '" + figure.file + "' needs a csv" +
                                 (line ? ", an x" : "") + " and y columns");
   }
-  if (figure.kind == "xy" && figure.y.size() % 2 != 0) {
+  if ((figure.kind == "xy" || figure.kind == "map") && figure.y.size() % 2 != 0) {
     throw std::invalid_argument("figure '" + figure.file +
-                                "': kind 'xy' needs y columns in pairs [x1, y1, x2, y2, ...]; "
+                                "': kind '" + figure.kind + "' needs y columns in pairs [x1, y1, x2, y2, ...]; "
                                 "got " + std::to_string(figure.y.size()) + " columns");
   }
   Json entry = {{"file", figure.file}, {"kind", figure.kind}, {"csv", figure.csv}};

@@ -39,6 +39,8 @@ namespace spinner::examples {
 /// * "xy": y lists columns in pairs [x1, y1, x2, y2, ...]; each pair is one trace in the plane
 ///   (e.g. a reference and a flown path), drawn with equal axis scaling. Rows with NaN (an empty
 ///   cell) in a pair are skipped, so traces of different lengths can share a CSV. x is ignored;
+/// * "map": as "xy", but the first pair is a point cloud (a map's top view), drawn as small
+///   grey dots under the other pairs' traces;
 /// * "violin": each y column is one distribution (e.g. the error of one trial), drawn as a
 ///   violin with the mean as a white point and +/-1 standard deviation as a black bar. x is
 ///   ignored; NaN values are skipped.
@@ -53,7 +55,7 @@ struct FigureSpec {
   std::string ylabel;          ///< "" -> the y column name(s)
   bool logx = false;
   bool logy = false;
-  std::string kind = "line";   ///< "line", "xy" or "violin"; see above
+  std::string kind = "line";   ///< "line", "xy", "map" or "violin"; see above
 };
 
 class Results {

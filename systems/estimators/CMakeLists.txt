@@ -1,5 +1,7 @@
 # systems/estimators: LiDAR-inertial odometry (issue 7) -- so far the IMU propagation of the
-# error-state filter and the per-point de-skew of a LiDAR frame.
+# error-state filter, the per-point de-skew, the frame downsampling, the map, the iterated
+# update (LioFilter) and its block (LidarInertialOdometry).
 spinner_library(NAME spinner_systems_estimators
-  SOURCES imu_propagation.cc deskew.cc
+  SOURCES imu_propagation.cc deskew.cc voxel_downsample.cc voxel_map.cc plane_fit.cc lio_filter.cc
+          lidar_inertial_odometry.cc
   DEPS spinner_systems_sensors spinner_systems_framework Eigen3::Eigen)

@@ -17,7 +17,11 @@ Deskewer::Deskewer(const Eigen::Isometry3d& X_IL) : X_IL_(X_IL) {
 }
 
 void Deskewer::Deskew(const PointCloud& cloud, const std::vector<ImuPose>& poses, PointCloud* out) const {
-  const double t_end = cloud.frame_start_time_s + cloud.frame_duration_s;
+  Deskew(cloud, poses, cloud.frame_start_time_s + cloud.frame_duration_s, out);
+}
+
+void Deskewer::Deskew(const PointCloud& cloud, const std::vector<ImuPose>& poses, double t_end,
+                      PointCloud* out) const {
   // Tolerance for the float time offsets (~1e-8 s at 0.1 s).
   constexpr double kSlack = 1e-6;
   const auto outside = [&](double t) {

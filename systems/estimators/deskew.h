@@ -41,6 +41,10 @@ class Deskewer {
   /// Writes `cloud`, every point moved into L at the frame's end, to `out`
   /// (the other fields copied; time offsets kept). `out` may be `&cloud`.
   void Deskew(const PointCloud& cloud, const std::vector<ImuPose>& poses, PointCloud* out) const;
+  /// The same, into L at `target_time_s` instead of the frame's end (an estimator updates at an
+  /// IMU sample's time, which need not be the frame's end); the poses must span it too.
+  void Deskew(const PointCloud& cloud, const std::vector<ImuPose>& poses, double target_time_s,
+              PointCloud* out) const;
 
  private:
   Eigen::Isometry3d X_IL_, X_LI_;

@@ -279,7 +279,23 @@ void ImuIntegrator::BeginFrame() {
   if (poses_.size() > 1) poses_.erase(poses_.begin(), poses_.end() - 1);
 }
 
+void ImuIntegrator::DiscardPosesBefore(double t) {
+  auto it = std::upper_bound(poses_.begin(), poses_.end(), t, [](double v, const ImuPose& p) { return v < p.t; });
+  if (it == poses_.begin()) return;  // every pose is after t: keep them all
+  --it;                              // the last pose at or before t
+  poses_.erase(poses_.begin(), it);
+}
+
 void ImuIntegrator::SetState(const NominalState& x, const ErrorCovariance& P) {
+  // X' = C X at the current pose: C = (R' R^T, p' - R' R^T p).
+  const Eigen::Quaterniond q_c = (x.q_WI * x_.q_WI.conjugate()).normalized();
+  const Eigen::Vector3d p_c = x.p_W - q_c * x_.p_W;
+  const Eigen::Vector3d dv = x.v_W - q_c * x_.v_W;
+  for (ImuPose& pose : poses_) {
+    pose.q_WI = (q_c * pose.q_WI).normalized();
+    pose.p_W = q_c * pose.p_W + p_c;
+    pose.v_W = q_c * pose.v_W + dv;
+  }
   x_ = x;
   P_ = P;
   if (!poses_.empty()) poses_.back() = ImuPose{poses_.back().t, x.q_WI, x.p_W, x.v_W};

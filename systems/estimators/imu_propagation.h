@@ -169,10 +169,15 @@ class ImuIntegrator {
   void Add(const ImuSample& sample);
   /// Keeps only the last pose: the start of the next frame.
   void BeginFrame();
+  /// Drops the poses before t but the last one at or before it, so that the poses still span
+  /// [t, time()] (a frame that started before the last update keeps what it needs).
+  void DiscardPosesBefore(double t);
 
   const NominalState& state() const { return x_; }
-  /// Replaces the state and covariance at the current time (after an update);
-  /// the last recorded pose follows it.
+  /// Replaces the state and covariance at the current time (after an update). The recorded
+  /// poses follow it rigidly: each is moved by the correction X' X^-1 of the current pose (so
+  /// the motion between any two of them, which de-skew uses, is unchanged), and velocities
+  /// are rotated by it and shifted by the velocity correction.
   void SetState(const NominalState& x, const ErrorCovariance& P);
   const ErrorCovariance& covariance() const { return P_; }
   double time() const { return current_.t; }

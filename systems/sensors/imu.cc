@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -12,8 +13,9 @@
 namespace spinner::systems {
 namespace {
 
-// Discrete state: y (6, the held sample), b (6, the random-walk biases).
-constexpr int kY = 0, kB = 6, kStateSize = 12;
+// Discrete state: y (6, the held sample), b (6, the random-walk biases), t (1, the sample's
+// time), n (1: 0 before the first sample, 1 after).
+constexpr int kY = 0, kB = 6, kT = 12, kN = 13, kStateSize = 14;
 
 void CheckTriad(const ImuTriadNoise& n, const std::string& name) {
   auto check = [&](double v, const char* field, bool positive) {
@@ -68,6 +70,7 @@ Imu::Imu(const ImuParams& params) : params_(params) {
   DeclareVectorOutputPort("gyro", 3, &Imu::CalcGyro, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("accel", 3, &Imu::CalcAccel, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("imu", 6, &Imu::CalcImu, OutputDependence::kStateOnly);
+  DeclareVectorOutputPort("imu_stamped", 7, &Imu::CalcImuStamped, OutputDependence::kStateOnly);
   DeclareDiscreteState(Eigen::VectorXd::Zero(kStateSize));
   DeclarePeriodicDiscreteUpdateEvent(1.0 / p.rate_hz, 0.0, &Imu::Sample);
 }
@@ -105,6 +108,8 @@ void Imu::Sample(const Context& context, DiscreteValues* next) const {
     out[kY + i] = y;
     out[kB + i] = b;
   }
+  out[kT] = static_cast<double>(k) / p.rate_hz;
+  out[kN] = 1.0;
 }
 
 void Imu::CalcGyro(const Context& context, Eigen::VectorXd* y) const {
@@ -117,6 +122,12 @@ void Imu::CalcAccel(const Context& context, Eigen::VectorXd* y) const {
 
 void Imu::CalcImu(const Context& context, Eigen::VectorXd* y) const {
   *y = context.get_discrete_state(0).segment<6>(kY);
+}
+
+void Imu::CalcImuStamped(const Context& context, Eigen::VectorXd* y) const {
+  const Eigen::VectorXd& x = context.get_discrete_state(0);
+  (*y)[0] = x[kN] > 0.0 ? x[kT] : -std::numeric_limits<double>::infinity();
+  y->segment<6>(1) = x.segment<6>(kY);
 }
 
 }  // namespace spinner::systems

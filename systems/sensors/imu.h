@@ -8,13 +8,14 @@
 ///   pose [7]          p_WB (m, W), q_WB (w,x,y,z) ->|     |--> gyro [3]  rad/s, I (measured w_WI)
 ///   velocity [6]      w_WB_W (rad/s), v_WB_W (m/s)->| Imu |--> accel [3] m/s^2, I (measured specific force)
 ///   acceleration [6]  alpha_WB_W (rad/s^2),       ->|     |--> imu [6]   [gyro; accel]
-///                     a_WB_W (m/s^2) of Bo          +-----+
+///                     a_WB_W (m/s^2) of Bo          +-----+--> imu_stamped [7] [t_k; gyro; accel]
 /// @endcode
 /// The inputs have SimbodyPlant's layout (and PrescribedSpin's). I is the
 /// sensor's frame, mounted at X_BI (by default the Mid-360's IMU: 11.0,
 /// 23.29, -44.12 mm from the point-cloud origin, axes aligned with it, on the
 /// default Lidar mount). Outputs depend on state only: each holds the last
-/// sample (a zero-order hold), zero before the first.
+/// sample (a zero-order hold), zero before the first; imu_stamped carries the sample's time
+/// t_k (-inf before the first), so that a consumer (the LIO) can tell a new sample from a held one.
 ///
 /// At t_k = k / rate_hz (k >= 0), with dt = 1 / rate_hz:
 /// @code
@@ -95,12 +96,14 @@ class Imu final : public LeafSystem {
   const OutputPort& get_gyro_output_port() const { return get_output_port(0); }
   const OutputPort& get_accel_output_port() const { return get_output_port(1); }
   const OutputPort& get_imu_output_port() const { return get_output_port(2); }
+  const OutputPort& get_imu_stamped_output_port() const { return get_output_port(3); }
 
  private:
   void Sample(const Context& context, DiscreteValues* next) const;
   void CalcGyro(const Context& context, Eigen::VectorXd* y) const;
   void CalcAccel(const Context& context, Eigen::VectorXd* y) const;
   void CalcImu(const Context& context, Eigen::VectorXd* y) const;
+  void CalcImuStamped(const Context& context, Eigen::VectorXd* y) const;
 
   ImuParams params_;
   std::uint64_t key_white_ = 0, key_walk_ = 0;

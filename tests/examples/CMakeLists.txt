@@ -21,3 +21,7 @@ add_dependencies(examples_gust_test spinner-gust)
 spinner_test(NAME examples_track_test SOURCES track_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_track_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_track_test spinner-track)
+# spinner-navigate, a short garage segment on the LIO (issue 7): the estimator-in-the-loop guard.
+spinner_test(NAME examples_navigate_test SOURCES navigate_test.cc DEPS nlohmann_json::nlohmann_json)
+target_compile_definitions(examples_navigate_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(examples_navigate_test spinner-navigate)

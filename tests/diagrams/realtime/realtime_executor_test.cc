@@ -148,7 +148,9 @@ TEST(RealtimeExecutorTest, UpdatesRunBeforePublishesAtTheSameTime) {
   DiagramBuilder builder;
   builder.AddSystem<Counter>(0.01, nullptr, &trace, /*publish=*/true);
   auto diagram = builder.Build();
-  RealtimeExecutor ex(*diagram, Quiet(0.05));
+  RealtimeExecutorOptions o = Quiet(0.05);
+  o.miss_policy = MissPolicy::kRunAll;  // the order is the point, not the timing: a loaded machine skips nothing
+  RealtimeExecutor ex(*diagram, o);
   ex.Run();
   const std::vector<std::string> expected = {"U0", "P1", "U1", "P2", "U2", "P3", "U3", "P4", "U4", "P5"};
   EXPECT_EQ(trace, expected);
@@ -206,6 +208,7 @@ TEST(RealtimeExecutorTest, ExceptionInHandlerCallsSafeStateAndPropagates) {
   builder.AddSystem<Thrower>();
   auto diagram = builder.Build();
   RealtimeExecutorOptions o = Quiet(1.0);
+  o.miss_policy = MissPolicy::kRunAll;  // the failing event is the 4th on a loaded machine too
   int safe_calls = 0;
   StopReason seen = StopReason::kNotStopped;
   o.safe_state = [&](const Context& c, StopReason r) {

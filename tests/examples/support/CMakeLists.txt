@@ -11,4 +11,6 @@ spinner_test(NAME examples_support_test
     step_response_test.cc
     study_options_test.cc
     suggest_test.cc
+    scene_clearance_test.cc
+    forest_route_test.cc
   DEPS spinner_examples_support nlohmann_json::nlohmann_json)

@@ -177,10 +177,15 @@ TEST(ResultsTest, FigureKinds) {
   EXPECT_EQ(ErrorOf([&] { r.AddFigure(xy); }),
             "figure 'odd.png': kind 'xy' needs y columns in pairs [x1, y1, x2, y2, ...]; "
             "got 3 columns");
+  FigureSpec map = xy;  // a map: the first pair is the point cloud, in pairs like xy
+  map.file = "map.png";
+  map.kind = "map";
+  EXPECT_EQ(ErrorOf([&] { r.AddFigure(map); }),
+            "figure 'map.png': kind 'map' needs y columns in pairs [x1, y1, x2, y2, ...]; got 3 columns");
   line.file = "scatter.png";
   line.kind = "scatter";
   EXPECT_EQ(ErrorOf([&] { r.AddFigure(line); }),
-            "figure 'scatter.png': unknown kind 'scatter' (expected line, xy or violin)");
+            "figure 'scatter.png': unknown kind 'scatter' (expected line, xy, map or violin)");
   EXPECT_THROW(r.AddFigure(line), std::invalid_argument);
   line.kind = "line";
   line.x.clear();  // a line figure still needs its x column

@@ -1,0 +1,59 @@
+// Runs a short spinner-navigate in the garage as a user would: the CI guard on the estimator in
+// the loop (issue 7: "a short garage segment with the estimator in the loop stays under an ATE
+// bound"). The first 15 s of the mission (2 s of hover, then ~10 m along the south aisle at up
+// to 0.8 m/s), flown on the LIO with nothing from the truth but the start pose.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/test_utilities/run_study.h"
+
+namespace {
+
+int RunStudy(const std::string& args, const std::filesystem::path& log) {
+  return ::spinner::testing::RunStudyBinary("spinner-navigate", args, log);
+}
+using ::spinner::testing::ReadFile;
+
+TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-test";
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  ASSERT_EQ(RunStudy("--set mission.max_time_s=15 --out " + out.string(), out / "log.txt"), 0)
+      << ReadFile(out / "log.txt");
+  std::ifstream in(out / "results.json");
+  const auto r = nlohmann::json::parse(in);
+  EXPECT_EQ(r.at("estimator").get<std::string>(), "lio");
+  EXPECT_EQ(r.at("scene").get<std::string>(), "garage");
+  // The issue's acceptance bound for the whole mission is 0.05 m; a short segment must be well within it.
+  EXPECT_LT(r.at("ate_rmse_m").get<double>(), 0.05);
+  EXPECT_GT(r.at("ate_rmse_m").get<double>(), 0.0);
+  EXPECT_LT(r.at("max_tracking_error_m").get<double>(), 0.3);
+  EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.2);
+  EXPECT_GT(r.at("path_length_m").get<double>(), 5.0);
+  EXPECT_GE(r.at("lio_frames").get<double>(), 140.0);
+  EXPECT_EQ(r.at("lio_frames_skipped").get<double>(), 0.0);
+  EXPECT_GT(r.at("map_points").get<double>(), 10000.0);
+  EXPECT_GT(r.at("lio_ms").at("median").get<double>(), 0.0);
+  EXPECT_EQ(r.at("nmpc_failures").get<double>(), 0.0);
+  for (const char* f : {"trajectories.csv", "top_view.csv", "map.ply"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  }
+}
+
+TEST(NavigateExampleTest, ABadSceneOrEstimatorIsNamedAndExitsWithStatusTwo) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-bad";
+  std::filesystem::create_directories(out);
+  EXPECT_EQ(RunStudy("--set scene=moon --out " + out.string(), out / "log.txt"), 2);
+  EXPECT_NE(ReadFile(out / "log.txt").find("scene"), std::string::npos) << ReadFile(out / "log.txt");
+  EXPECT_EQ(RunStudy("--set estimator=gps --out " + out.string(), out / "log.txt"), 2);
+  EXPECT_NE(ReadFile(out / "log.txt").find("estimator"), std::string::npos) << ReadFile(out / "log.txt");
+  EXPECT_EQ(RunStudy("--set lio.point_sigma_m=-1 --out " + out.string(), out / "log.txt"), 2);
+  EXPECT_NE(ReadFile(out / "log.txt").find("lio.point_sigma_m"), std::string::npos) << ReadFile(out / "log.txt");
+}
+
+}  // namespace

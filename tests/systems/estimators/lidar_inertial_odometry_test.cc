@@ -1,0 +1,198 @@
+// LidarInertialOdometry against the truth of a prescribed motion: a body spinning at
+// 9.3 rad/s while translating through a room with pillars, seen by the simulated Mid-360
+// and its IMU with their default noise (turn-on biases, scale errors, range noise).
+#include "systems/estimators/lidar_inertial_odometry.h"
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "diagrams/diagram_builder.h"
+#include "diagrams/simulator/simulator.h"
+#include "systems/primitives/mux.h"
+#include "systems/primitives/vector_log.h"
+#include "systems/sensors/imu.h"
+#include "systems/sensors/lidar.h"
+#include "systems/sensors/prescribed_spin.h"
+#include "tests/test_utilities/allocation_counter.h"
+#include "tests/test_utilities/expect_message.h"
+
+namespace spinner::systems::estimators {
+namespace {
+
+/// An axis-aligned box [lo, hi] as 12 triangles.
+physics::TriangleMesh Box(const std::string& name, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, float refl) {
+  physics::TriangleMesh m{name, {}, {}, refl};
+  for (int i = 0; i < 8; ++i) {
+    m.vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
+  }
+  m.triangles = {{0, 1, 3}, {0, 3, 2}, {4, 6, 7}, {4, 7, 5}, {0, 4, 5}, {0, 5, 1},
+                 {2, 3, 7}, {2, 7, 6}, {0, 2, 6}, {0, 6, 4}, {1, 5, 7}, {1, 7, 3}};
+  return m;
+}
+
+/// A 14 x 10 x 3 m room (seen from inside: the box's faces hit from both sides) with pillars.
+physics::Scene MakeRoom() {
+  physics::Scene s;
+  s.AddMesh(Box("room", {0, 0, 0}, {14, 10, 3}, 0.4f));
+  int i = 0;
+  for (float x : {3.5f, 7.0f, 10.5f}) {
+    for (float y : {3.0f, 7.0f}) {
+      const Eigen::Vector3f c(x + 0.3f * static_cast<float>(i % 2), y, 0.0f);
+      s.AddMesh(Box("pillar" + std::to_string(i++), c - Eigen::Vector3f(0.3f, 0.3f, 0.0f),
+                    c + Eigen::Vector3f(0.3f, 0.3f, 3.0f), 0.5f));
+    }
+  }
+  s.AddMesh(Box("crate", {1.0f, 8.0f, 0.0f}, {2.2f, 9.0f, 1.1f}, 0.3f));
+  s.Commit();
+  return s;
+}
+
+struct LioRun {
+  physics::Scene room = MakeRoom();
+  std::unique_ptr<Diagram> diagram;
+  const PrescribedSpin* body = nullptr;
+  const LidarInertialOdometry* lio = nullptr;
+  const VectorLog* log = nullptr;
+  std::unique_ptr<Simulator> sim;
+
+  LioRun(const PrescribedSpinParams& bp, bool known_start, double t_end) {
+    LidarParams lp;  // the default Mid-360 on SPINNER: 15 deg tilt, 8 cm above the CoM
+    ImuParams ip;    // default noise model, the Mid-360's IMU
+    ip.seed = 7;
+    SetMid360ImuMount(lp.p_BS_m, lp.q_BS, &ip);
+    LidarInertialOdometryParams op;
+    op.q_BI = ip.q_BI;
+    op.p_BI_m = ip.p_BI_m;
+    const Eigen::Isometry3d X_BI = Eigen::Translation3d(ip.p_BI_m) * ip.q_BI;
+    const Eigen::Isometry3d X_BS = Eigen::Translation3d(lp.p_BS_m) * lp.q_BS;
+    op.filter.X_IL = X_BI.inverse(Eigen::Isometry) * X_BS;
+    op.filter.rest_position_W = bp.p0_m + Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()) * ip.p_BI_m;
+    if (known_start) {
+      Eigen::VectorXd x0(13);
+      const Eigen::Quaterniond q(Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()));
+      x0 << bp.p0_m, q.w(), q.x(), q.y(), q.z(), bp.v0_m_s, 0.0, 0.0, bp.yaw_rate_rad_s;
+      op.initial_state = x0;
+    }
+    DiagramBuilder builder;
+    body = builder.AddNamedSystem<PrescribedSpin>("body", bp);
+    auto* lidar = builder.AddNamedSystem<Lidar>("lidar", room, lp);
+    auto* imu = builder.AddNamedSystem<Imu>("imu", ip);
+    lio = builder.AddNamedSystem<LidarInertialOdometry>("lio", op);
+    VectorLogOptions lo;
+    lo.period = 0.01;
+    lo.offset = 0.0025;
+    log = builder.AddNamedSystem<VectorLog>("log", 13 + kHealthSize, lo);
+    builder.Connect(body->get_pose_output_port(), lidar->get_pose_input_port());
+    builder.Connect(body->get_pose_output_port(), imu->get_pose_input_port());
+    builder.Connect(body->get_velocity_output_port(), imu->get_velocity_input_port());
+    builder.Connect(body->get_acceleration_output_port(), imu->get_acceleration_input_port());
+    builder.Connect(imu->get_imu_stamped_output_port(), lio->get_imu_input_port());
+    builder.Connect(lidar->get_point_cloud_output_port(), lio->get_point_cloud_input_port());
+    auto* mux = builder.AddNamedSystem<Mux>("mux", std::vector<int>{13, kHealthSize});
+    builder.Connect(lio->get_state_output_port(), mux->get_input_port(0));
+    builder.Connect(lio->get_health_output_port(), mux->get_input_port(1));
+    builder.Connect(mux->get_output_port(0), log->get_input_port(0));
+    diagram = builder.Build();
+    sim = std::make_unique<Simulator>(*diagram);
+    sim->AdvanceTo(t_end);
+  }
+  const VectorLogRecord& record() const { return log->GetLog(diagram->GetSubsystemContext(*log, sim->get_context())); }
+  const LioFilter& filter() const { return lio->filter(diagram->GetSubsystemContext(*lio, sim->get_context())); }
+};
+
+TEST(LidarInertialOdometryTest, TracksASpinningTranslatingBodyInARoomToCentimetres) {
+  PrescribedSpinParams bp;
+  bp.p0_m = Eigen::Vector3d(2.0, 2.0, 1.2);
+  bp.v0_m_s = Eigen::Vector3d(0.5, 0.3, 0.05);
+  bp.yaw_rate_rad_s = 9.3;
+  bp.yaw0_rad = 0.4;
+  const LioRun run(bp, /*known_start=*/true, 6.0);
+  const VectorLogRecord& rec = run.record();
+  ASSERT_GT(rec.num_samples(), 500);
+  double sum2 = 0.0, max_err = 0.0, max_att = 0.0;
+  int n = 0;
+  for (int k = 0; k < rec.num_samples(); ++k) {
+    const double t = rec.time(k);
+    if (t < 0.2) continue;
+    const Eigen::VectorXd y = rec.value(k);
+    // The estimate is of the last IMU sample the LIO read (it updates 1 ms after each).
+    const Eigen::Isometry3d X = run.body->CalcPose(std::floor((t - 0.001) / 0.005 + 1e-9) * 0.005);
+    const double e = (y.head<3>() - X.translation()).norm();
+    const Eigen::Quaterniond q_est(y[3], y[4], y[5], y[6]);
+    const double att = Eigen::AngleAxisd(Eigen::Quaterniond(X.linear()).conjugate() * q_est).angle();
+    sum2 += e * e;
+    max_err = std::max(max_err, e);
+    max_att = std::max(max_att, att);
+    ++n;
+  }
+  const double rmse = std::sqrt(sum2 / n);
+  const Eigen::VectorXd last = rec.value(rec.num_samples() - 1);
+  std::printf("LIO in a room, 6 s at 9.3 rad/s: ATE %.4f m, max %.4f m, max attitude %.3f deg, matched %g/%g, "
+              "%g it, %.2f ms, map %g points\n",
+              rmse, max_err, max_att * 180 / M_PI, last[13 + kHealthPointsMatched],
+              last[13 + kHealthPointsDownsampled], last[13 + kHealthIterations], last[13 + kHealthWallMs],
+              last[13 + kHealthMapPoints]);
+  EXPECT_LT(rmse, 0.03);
+  EXPECT_LT(max_err, 0.08);
+  EXPECT_LT(max_att, 1.0 * M_PI / 180.0);
+  EXPECT_GE(last[13 + kHealthFrames], 58);
+  EXPECT_EQ(last[13 + kHealthSkippedFrames], 0);
+  EXPECT_GT(last[13 + kHealthPointsMatched], 300);
+  EXPECT_EQ(last[13 + kHealthUpdated], 1.0);
+  // The gyro bias estimate approaches the turn-on bias the IMU drew (scale errors make the
+  // effective bias differ along the spin axis, so only its magnitude is bounded here).
+  EXPECT_LT(run.filter().state().b_g.norm(), 0.05);
+  // filter() is the filter the simulation ran.
+  EXPECT_EQ(static_cast<double>(run.filter().frames_processed()), last[13 + kHealthFrames]);
+  EXPECT_GT(run.filter().map().size(), 10000u);
+}
+
+TEST(LidarInertialOdometryTest, InitializesFromRestWithGravityAndGyroBias) {
+  PrescribedSpinParams bp;  // at rest
+  bp.p0_m = Eigen::Vector3d(5.0, 5.0, 1.0);
+  bp.yaw0_rad = 0.0;
+  const LioRun run(bp, /*known_start=*/false, 2.0);
+  const LioFilter& f = run.filter();
+  ASSERT_TRUE(f.initialized());
+  // Level within the accelerometers' turn-on bias (7 mg: 0.4 deg) and the tilt it causes.
+  const Eigen::Isometry3d X = run.body->CalcPose(2.0);
+  const Eigen::VectorXd y = run.record().value(run.record().num_samples() - 1);
+  const Eigen::Quaterniond q_est(y[3], y[4], y[5], y[6]);
+  const Eigen::Vector3d z_est = q_est * Eigen::Vector3d::UnitZ();
+  EXPECT_LT(std::acos(std::min(1.0, z_est.z())), 1.0 * M_PI / 180.0);
+  EXPECT_LT((y.head<3>() - X.translation()).norm(), 0.03);
+  EXPECT_GE(y[13 + kHealthFrames], 10);
+}
+
+TEST(LidarInertialOdometryTest, RejectsBadParametersByName) {
+  LidarInertialOdometryParams p;
+  p.update_rate_hz = 0.0;
+  EXPECT_MESSAGE(LidarInertialOdometry{p}, "update_rate_hz");
+  p = {};
+  p.initial_state = Eigen::VectorXd::Zero(12);
+  EXPECT_MESSAGE(LidarInertialOdometry{p}, "initial_state");
+  p = {};
+  p.filter.point_sigma_m = -1.0;
+  EXPECT_MESSAGE(LidarInertialOdometry{p}, "point_sigma_m");
+  p = {};
+  p.filter.scan_leaf_m = 0.0;
+  EXPECT_MESSAGE(LidarInertialOdometry{p}, "scan_leaf_m");
+}
+
+TEST(LioFilterTest, NonFiniteImuSamplesAreRejectedByField) {
+  LioFilter f;
+  ImuSample s;
+  s.t = 0.0;
+  s.gyro.x() = std::nan("");
+  EXPECT_MESSAGE(f.AddImu(s), "gyro");
+  s.gyro.setZero();
+  s.accel.z() = INFINITY;
+  EXPECT_MESSAGE(f.AddImu(s), "accel");
+}
+
+}  // namespace
+}  // namespace spinner::systems::estimators
