@@ -24,3 +24,12 @@ spinner_executable(NAME spinner-track SOURCES track.cc
 spinner_executable(NAME spinner-navigate SOURCES navigate.cc
   DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_sensors spinner_systems_planning
        spinner_systems_estimators spinner_simulator spinner_diagrams spinner_physics spinner_deps_sundials_simbody)
+# The hardware application: the flight stack on the RealtimeExecutor over MAVLink and Livox (issue 8).
+spinner_executable(NAME spinner-fly SOURCES fly.cc
+  DEPS spinner_examples_support spinner_diagrams_spinner spinner_realtime spinner_systems_hardware
+       spinner_systems_estimators spinner_systems_primitives spinner_diagrams spinner_deps_sundials_simbody)
+# The FCU/LiDAR emulator: the simulated vehicle behind MAVLink and Livox SDK2 on UDP (issue 8).
+spinner_executable(NAME spinner-fcu-emulator
+  SOURCES fcu_emulator.cc support/fcu_emulator_runner.cc support/fcu_emulator_truth.cc
+  DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_hardware spinner_systems_sensors
+       spinner_simulator spinner_diagrams spinner_physics spinner_deps_sundials_simbody)

@@ -318,6 +318,7 @@ Flight Fly(const SpinnerParams& vehicle, const physics::WindFieldParams& wind,
 }
 
 struct Metrics {
+  double rms_m = 0;  // over the same interval as the mean
   double max_m = 0, mean_m = 0, recovery_s = 0, mean_yaw_rate = 0, final_m = 0, peak_t = 0;
   double steady_m = 0;  // mean deviation over the last 5 s (or the last quarter of the gust)
   bool recovered = false;
@@ -333,6 +334,7 @@ Metrics Evaluate(const Flight& f, const StudyConfig& s) {
     if (f.t[k] < s.gust_on_s - 1e-9) continue;
     const double d = f.deviation[k];
     sum += d;
+    m.rms_m += d * d;
     yaw += f.yaw_rate[k];
     ++count;
     if (d > m.max_m) {
@@ -346,6 +348,7 @@ Metrics Evaluate(const Flight& f, const StudyConfig& s) {
     }
   }
   m.mean_m = sum / std::max(count, 1);
+  m.rms_m = std::sqrt(m.rms_m / std::max(count, 1));
   m.mean_yaw_rate = yaw / std::max(count, 1);
   m.steady_m = steady / std::max(steady_count, 1);
   m.final_m = f.deviation.back();
@@ -400,6 +403,7 @@ int Run(const examples::StudyOptions& options) {
   results.Set("paper_recovery_time_s", s.paper_recovery);
   results.Set("still_air.max_deviation_m", c.max_m);
   results.Set("still_air.mean_deviation_m", c.mean_m);
+  results.Set("still_air.rms_deviation_m", c.rms_m);
   results.Set("still_air.mean_yaw_rate_rad_s", c.mean_yaw_rate);
   // The same recovery test on the still-air flight: the threshold against the noise floor.
   results.Set("still_air.recovered", c.recovered);

@@ -8,6 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace spinner::systems::estimators {
 namespace {
 
@@ -26,6 +30,15 @@ Float4 Load4(const float* p) {
   Float4 v;
   std::memcpy(&v, p, sizeof v);
   return v;
+}
+// Bit j set iff lane j of (d0, d1) <= b.
+unsigned LanesAtMost(Float4 d0, Float4 d1, Float4 b) {
+#if defined(__SSE2__)
+  return static_cast<unsigned>(_mm_movemask_ps(_mm_cmple_ps(d0, b)) | (_mm_movemask_ps(_mm_cmple_ps(d1, b)) << 4));
+#else
+  const Int4 bits = ((d0 <= b) & Int4{1, 2, 4, 8}) | ((d1 <= b) & Int4{16, 32, 64, 128});
+  return static_cast<unsigned>(bits[0] | bits[1] | bits[2] | bits[3]);
+#endif
 }
 
 std::int32_t FloorDiv(std::int32_t a, std::int32_t c) { return a >= 0 ? a / c : -((-a + c - 1) / c); }
@@ -253,9 +266,14 @@ int VoxelMap::Nearest(const Eigen::Vector3f& q, int k, float max_distance_m, Map
   int count = 0;
   float bound = std::min(max_distance_m * max_distance_m, std::numeric_limits<float>::max());  // finite
   auto offer = [&](float d2, float x, float y, float z) {
-    if (count == k && !Better(d2, x, y, z, out[k - 1])) return;
+    // Called with d2 <= bound: only a tie with the k-th needs the coordinates.
+    if (count == k && d2 == bound && !Better(d2, x, y, z, out[k - 1])) return;
     int j = count < k ? count++ : k - 1;
-    for (; j > 0 && Better(d2, x, y, z, out[j - 1]); --j) out[j] = out[j - 1];
+    for (; j > 0 && (d2 < out[j - 1].squared_distance_m2 ||
+                     (d2 == out[j - 1].squared_distance_m2 && Better(d2, x, y, z, out[j - 1])));
+         --j) {
+      out[j] = out[j - 1];
+    }
     out[j].point = Eigen::Vector3f(x, y, z);
     out[j].squared_distance_m2 = d2;
     if (count == k) bound = out[k - 1].squared_distance_m2;
@@ -267,8 +285,7 @@ int VoxelMap::Nearest(const Eigen::Vector3f& q, int k, float max_distance_m, Map
                    dz0 = Load4(b.z) - vz, dz1 = Load4(b.z + 4) - vz;
       const Float4 d0 = dx0 * dx0 + dy0 * dy0 + dz0 * dz0, d1 = dx1 * dx1 + dy1 * dy1 + dz1 * dz1;
       const Float4 vb = {bound, bound, bound, bound};
-      const Int4 bits4 = ((d0 <= vb) & Int4{1, 2, 4, 8}) | ((d1 <= vb) & Int4{16, 32, 64, 128});
-      unsigned bits = static_cast<unsigned>(bits4[0] | bits4[1] | bits4[2] | bits4[3]);
+      unsigned bits = LanesAtMost(d0, d1, vb);
       if (bits == 0) continue;  // the common case: nothing in this block is a candidate
       float d2[8];
       std::memcpy(d2, &d0, sizeof d0);

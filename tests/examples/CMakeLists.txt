@@ -25,3 +25,15 @@ add_dependencies(examples_track_test spinner-track)
 spinner_test(NAME examples_navigate_test SOURCES navigate_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_navigate_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_navigate_test spinner-navigate)
+# spinner-fcu-emulator, flown by a scripted flyer over UDP on loopback (issue 8).
+spinner_test(NAME examples_fcu_emulator_test SOURCES fcu_emulator_test.cc
+  DEPS nlohmann_json::nlohmann_json spinner_systems_hardware spinner_examples_support spinner_physics
+       spinner_deps_sundials_simbody)
+target_compile_definitions(examples_fcu_emulator_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(examples_fcu_emulator_test spinner-fcu-emulator)
+# Hardware in the loop (issue 8): spinner-fly against spinner-fcu-emulator on loopback, in real
+# time -- RUN_SERIAL, so that no other test takes the cores the two processes need.
+spinner_test(NAME examples_fly_test RUN_SERIAL SOURCES fly_test.cc
+  DEPS nlohmann_json::nlohmann_json spinner_systems_hardware)
+target_compile_definitions(examples_fly_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(examples_fly_test spinner-fly spinner-fcu-emulator spinner-gust)

@@ -1,0 +1,239 @@
+#include "examples/support/fcu_emulator_runner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <ctime>
+#include <vector>
+
+namespace spinner::examples {
+namespace {
+
+namespace hw = systems::hardware;
+
+volatile std::sig_atomic_t g_signal = 0;
+void OnSignal(int signal) { g_signal = signal; }
+
+double Now() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void SleepUntil(double t) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(std::floor(t));
+  ts.tv_nsec = std::min(999999999L, static_cast<long>((t - std::floor(t)) * 1e9));
+  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+}
+
+std::vector<double> Vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+void InstallStopSignalHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+EmulatorRunner::EmulatorRunner(EmulatorRig* rig, const EmulatorSettings& settings) : rig_(*rig), e_(settings) {}
+
+double EmulatorRunner::time() const { return rig_.sim->get_context().get_time(); }
+
+bool EmulatorRunner::WaitForArming() {
+  const double t0 = Now();
+  double next_heartbeat = t0;
+  for (;;) {
+    if (g_signal != 0) return Stop("signal");
+    if (e_.arm_timeout_s > 0.0 && Now() - t0 > e_.arm_timeout_s) return Stop("arm_timeout");
+    rig_.link->Poll(0.0);
+    const auto& r = rig_.link->actuator_target();
+    if (r.count != seen_) {
+      seen_ = r.count;
+      if (rig_.source->IsValid(r.message)) break;
+      ++prearm_rejected_;
+    }
+    if (rig_.udp->has_remote() && Now() >= next_heartbeat) {
+      if (rig_.link->Send(rig_.telemetry->MakeHeartbeat(Eigen::VectorXd::Zero(5)))) ++prearm_heartbeats_;
+      next_heartbeat += 1.0;
+    }
+    SleepUntil(Now() + 5e-4);
+  }
+  armed_ = true;
+  wall0_ = last_command_wall_ = Now();
+  Sample();
+  return true;
+}
+
+void EmulatorRunner::RunClocked() {
+  constexpr double kMaxIncrementSteps = 10;  // when behind: catch up in short advances
+  for (;;) {
+    if (Done()) return;
+    const double t = time();
+    // The wall clock since arming, on the step_s grid; caught up: sleep to its next point.
+    const double due = std::floor((Now() - wall0_) / e_.step_s + 1e-9) * e_.step_s;
+    if (e_.realtime && t >= due - 1e-12) {
+      SleepUntil(wall0_ + due + e_.step_s);
+      continue;
+    }
+    double target = e_.realtime ? std::min(due, t + kMaxIncrementSteps * e_.step_s) : t + e_.step_s;
+    if (e_.duration_s > 0.0) target = std::min(target, e_.duration_s);
+    rig_.gate->open = !Silent(e_.realtime ? Now() - wall0_ : t);
+    Advance(target);
+    if (e_.realtime) lag_.Add(1e3 * (Now() - wall0_ - time()));
+    NoteCommands();
+  }
+}
+
+void EmulatorRunner::RunLockstep() {
+  const double period = 1.0 / e_.lockstep_rate_hz;
+  for (long long k = 0;; ++k) {
+    const double target = e_.step_s + static_cast<double>(k + 1) * period;
+    rig_.gate->open = !Silent(time());
+    Advance(e_.duration_s > 0.0 ? std::min(target, e_.duration_s) : target);
+    ++steps_;
+    // The next command: one datagram at a time, so that each step takes exactly one.
+    for (;;) {
+      if (Done()) return;
+      const std::uint64_t before = rig_.link->actuator_target().count;
+      const int frames = rig_.link->Poll(time());
+      if (rig_.link->actuator_target().count != before) break;
+      if (frames == 0) SleepUntil(Now() + 1e-4);
+    }
+    NoteCommands();
+  }
+}
+
+bool EmulatorRunner::Stop(const char* reason) {
+  reason_ = reason;
+  return false;
+}
+
+bool EmulatorRunner::Silent(double t_since_arm) {
+  const bool silent =
+      e_.silence_s > 0.0 && t_since_arm >= e_.silence_at_s && t_since_arm < e_.silence_at_s + e_.silence_s;
+  silenced_ = silenced_ || silent;
+  return silent;
+}
+
+bool EmulatorRunner::Done() {
+  if (g_signal != 0) return !Stop("signal");
+  if (e_.duration_s > 0.0 && time() >= e_.duration_s - 1e-9) return !Stop("duration");
+  if (e_.stop_after_silence_s > 0.0 && Now() - last_command_wall_ > e_.stop_after_silence_s) {
+    return !Stop("command_silence");
+  }
+  return false;
+}
+
+void EmulatorRunner::NoteCommands() {
+  const auto& r = rig_.link->actuator_target();
+  if (r.count == seen_) return;
+  seen_ = r.count;
+  last_command_wall_ = Now();
+  last_command_t_ = time();
+}
+
+void EmulatorRunner::Advance(double target) {
+  const double dt = 1.0 / e_.csv_rate_hz;
+  while (static_cast<double>(next_sample_) * dt <= target + 1e-12) {
+    const double ts = static_cast<double>(next_sample_) * dt;
+    if (ts > time()) rig_.sim->AdvanceTo(ts);
+    Sample();
+  }
+  if (target > time()) rig_.sim->AdvanceTo(target);
+}
+
+void EmulatorRunner::Sample() {
+  const physics::SpinnerState s = rig_.vehicle.plant->GetSpinnerState(*rig_.plant_context);
+  TruthSample x;
+  x.t = time();
+  x.p_W = s.p_W;
+  x.q_WB = s.q_WB;
+  x.w_B = s.w_B;
+  x.rotor_rpm = s.rotor_rpm;
+  x.rpm_cmd = rig_.source->get_rpm_cmd_output_port().Eval(*rig_.source_context).head<3>();
+  const Eigen::VectorXd& status = rig_.source->get_status_output_port().Eval(*rig_.source_context);
+  x.failsafe = status[hw::FcuActuatorSource::kFailsafe] != 0.0;
+  log_.Add(x);
+  next_sample_ = static_cast<long long>(std::floor(x.t * e_.csv_rate_hz + 1e-6)) + 1;
+}
+
+void EmulatorRunner::Finish(Results* results, const std::filesystem::path& out) {
+  if (armed_ && (log_.samples().empty() || log_.samples().back().t < time())) Sample();
+  // Every lockstep step is a command's; in real time the wait for the silence is not flown.
+  const double t_end = reason_ == "command_silence" && !e_.lockstep ? std::min(time(), last_command_t_) : time();
+  const HoverMetrics m = log_.Evaluate(e_.start, 0.0, t_end);
+  Results& r = *results;
+  const double wall = armed_ ? Now() - wall0_ : 0.0;
+  r.Set("end_reason", reason_);
+  r.Set("mode", e_.lockstep ? "lockstep" : (e_.realtime ? "realtime" : "free_running"));
+  r.Set("armed", armed_);
+  r.Set("simulated_s", time());
+  r.Set("wall_s", wall);
+  r.Set("start_position_m", Vec(e_.start));
+  r.Set("trim.yaw_rate_rad_s", rig_.spin_rad_s);
+  r.Set("trim.rpm", Vec(rig_.trim_rpm));
+  r.Set("hover.interval_s", std::vector<double>{m.interval_s[0], m.interval_s[1]});
+  r.Set("hover.samples", m.samples);
+  r.Set("hover.rms_error_m", m.rms_error_m);
+  r.Set("hover.max_error_m", m.max_error_m);
+  r.Set("hover.last_10s.window_s", m.window_s);
+  r.Set("hover.last_10s.rms_error_m", m.window_rms_error_m);
+  r.Set("hover.last_10s.max_error_m", m.window_max_error_m);
+  r.Set("mean_yaw_rate_rad_s", m.mean_yaw_rate_rad_s);
+  r.Set("min_altitude_m", m.min_altitude_m);
+  r.Set("max_tilt_deg", m.max_tilt_deg);
+  r.Set("crashed", m.crashed);
+  r.Set("final_position_m", Vec(m.final_position_m));
+
+  const Eigen::VectorXd& status = rig_.source->get_status_output_port().Eval(*rig_.source_context);
+  using S = hw::FcuActuatorSource;
+  r.Set("commands.accepted", static_cast<long long>(status[S::kAccepted]));
+  r.Set("commands.rejected", static_cast<long long>(status[S::kRejected]) + prearm_rejected_);
+  r.Set("failsafe.events", static_cast<long long>(status[S::kFailsafeEvents]));
+  r.Set("failsafe.active_at_end", status[S::kFailsafe] != 0.0);
+  r.Set("failsafe.timeout_s", e_.failsafe_timeout_s);
+
+  const hw::MavlinkLink& link = *rig_.link;
+  r.Set("messages.received.set_actuator_control_target", link.actuator_target().count);
+  r.Set("messages.received.heartbeat", link.heartbeat().count);
+  r.Set("messages.received.frames", link.frames());
+  r.Set("messages.received.dropped", link.dropped());
+  r.Set("messages.received.lost", link.lost());
+  const hw::FcuTelemetryStats& ts = rig_.telemetry->stats();
+  r.Set("messages.sent.highres_imu", ts.highres_imu);
+  r.Set("messages.sent.esc_status", ts.esc_status);
+  r.Set("messages.sent.heartbeat", ts.heartbeat);
+  r.Set("messages.sent.heartbeat_before_arming", prearm_heartbeats_);
+  r.Set("messages.not_sent.highres_imu", ts.highres_imu_failed);
+  r.Set("messages.not_sent.esc_status", ts.esc_status_failed);
+  r.Set("messages.not_sent.heartbeat", ts.heartbeat_failed);
+  r.Set("messages.muted.mavlink", rig_.mav_gate->muted());
+  if (rig_.livox != nullptr) {
+    const hw::LivoxSensorStats& ls = rig_.livox->stats();
+    r.Set("messages.sent.livox_point_packets", ls.point_packets);
+    r.Set("messages.sent.livox_imu_packets", ls.imu_packets);
+    r.Set("messages.not_sent.livox_point_packets", ls.point_failed + ls.queue_overflow);
+    r.Set("messages.not_sent.livox_imu_packets", ls.imu_failed);
+    r.Set("messages.muted.livox", rig_.point_gate->muted() + rig_.imu_gate->muted());
+    r.Set("livox.frames", ls.frames);
+    r.Set("livox.returns", rig_.livox->writer_stats().returns);
+    r.Set("livox.max_queued_packets", static_cast<std::uint64_t>(ls.max_queued));
+  }
+  r.Set("silence.at_s", e_.silence_at_s);
+  r.Set("silence.duration_s", e_.silence_s);
+  r.Set("silence.applied", silenced_);
+  if (e_.lockstep) r.Set("lockstep.steps", steps_);
+  r.Set("realtime.lag_ms.max", lag_.max_ms());
+  r.Set("realtime.lag_ms.p99", lag_.Percentile(0.99));
+  r.Set("realtime.lag_ms.mean", lag_.mean_ms());
+  r.Set("realtime.lag_ms.samples", lag_.count());
+  r.Set("realtime.speed", wall > 0.0 ? time() / wall : 0.0);
+  log_.WriteCsv(out / "fcu_emulator.csv", e_.start);
+}
+
+}  // namespace spinner::examples

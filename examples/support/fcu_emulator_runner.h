@@ -1,0 +1,115 @@
+#pragma once
+/// @file
+/// How spinner-fcu-emulator (examples/fcu_emulator.cc) runs its diagram: waiting to be armed,
+/// then against the wall clock, as fast as possible, or in lockstep with the flyer's commands;
+/// the silence window; the end conditions; and what it reports (results.json, the truth CSV).
+///
+/// @code
+///   WaitForArming():  poll the link every 0.5 ms (simulation clock at 0); a HEARTBEAT (standby)
+///                     a second once the flyer's address is known; returns at the first valid
+///                     SET_ACTUATOR_CONTROL_TARGET (armed), on a signal, or after arm_timeout_s
+///   RunClocked():     realtime: when the simulation has caught up with the wall clock since
+///                       arming (rounded down to step_s), sleep (clock_nanosleep, absolute) to
+///                       its next step_s point; otherwise advance to it, at most 10 steps at a
+///                       time; lag = elapsed wall time - simulated time after each advance
+///                       (an event is handled at most lag + step_s late)
+///                     not realtime: advance by step_s at a time, no sleeping
+///   RunLockstep():    advance to step_s + (k + 1) / lockstep_rate_hz, then read datagrams one
+///                     by one until the next actuator command (each step takes exactly one;
+///                     the FcuActuatorSource updates at step_s + k / rate and does not poll)
+///   every advance:    the truth is sampled at each k / csv_rate_hz on the way (the simulator
+///                     is stopped there), and the gate is closed inside the silence window
+///                     (time since arming: wall in real time, simulated otherwise)
+///   the end:          simulated duration_s reached (0: never), SIGINT/SIGTERM, or no actuator
+///                     command for stop_after_silence_s of wall time (0: never)
+/// @endcode
+/// The hover metrics (fcu_emulator_truth.h) cover [0, t_end]: the whole armed run, except that
+/// a real-time run ended by the flyer's silence ends them at the last command (the wait for the
+/// silence is not part of the flight).
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "diagrams/diagram.h"
+#include "diagrams/simulator/simulator.h"
+#include "diagrams/spinner/simulated_vehicle.h"
+#include "examples/support/fcu_emulator_truth.h"
+#include "examples/support/results.h"
+#include "systems/hardware/fcu_emulator_blocks.h"
+#include "systems/hardware/udp_transport.h"
+
+namespace spinner::examples {
+
+struct EmulatorSettings {
+  Eigen::Vector3d start = Eigen::Vector3d(26.0, 7.5, 1.2);
+  bool realtime = true;
+  bool lockstep = false;
+  double lockstep_rate_hz = 200.0;
+  double duration_s = 0.0;
+  double stop_after_silence_s = 3.0;
+  double arm_timeout_s = 0.0;
+  double failsafe_timeout_s = 0.2;
+  double step_s = 1e-3;
+  double csv_rate_hz = 50.0;
+  double silence_at_s = 0.0, silence_s = 0.0;
+};
+
+/// The built emulator: the diagram and pointers into it (owned by it, or by the link).
+struct EmulatorRig {
+  std::unique_ptr<systems::Diagram> diagram;
+  diagrams::SimulatedVehicle vehicle;
+  std::shared_ptr<systems::hardware::TransportGate> gate = std::make_shared<systems::hardware::TransportGate>();
+  systems::hardware::UdpTransport* udp = nullptr;  ///< the MAVLink socket
+  systems::hardware::GatedTransport *mav_gate = nullptr, *point_gate = nullptr, *imu_gate = nullptr;
+  std::shared_ptr<systems::hardware::MavlinkLink> link;
+  systems::hardware::FcuActuatorSource* source = nullptr;
+  systems::hardware::FcuTelemetrySink* telemetry = nullptr;
+  systems::hardware::LivoxSensorSink* livox = nullptr;  ///< null without a scene
+  std::unique_ptr<systems::Simulator> sim;
+  systems::Context* plant_context = nullptr;
+  const systems::Context* source_context = nullptr;
+  double spin_rad_s = 0.0;
+  Eigen::Vector3d trim_rpm = Eigen::Vector3d::Zero();
+};
+
+/// SIGINT and SIGTERM set a flag the runner's loops test (no SA_RESTART: sleeps end at once).
+void InstallStopSignalHandlers();
+
+class EmulatorRunner {
+ public:
+  EmulatorRunner(EmulatorRig* rig, const EmulatorSettings& settings);
+
+  /// See the file comment; false if the wait ended without a command (reason() says why).
+  bool WaitForArming();
+  void RunClocked();
+  void RunLockstep();
+  /// Sets the results' keys (see examples/fcu_emulator.cc) and writes out/fcu_emulator.csv.
+  void Finish(Results* results, const std::filesystem::path& out);
+  /// "duration", "signal", "command_silence" or "arm_timeout".
+  const std::string& reason() const { return reason_; }
+
+ private:
+  double time() const;
+  bool Stop(const char* reason);
+  bool Silent(double t_since_arm);
+  bool Done();
+  void NoteCommands();
+  void Advance(double target);
+  void Sample();
+
+  EmulatorRig& rig_;
+  EmulatorSettings e_;
+  TruthLog log_;
+  LagHistogram lag_;
+  std::string reason_ = "signal";
+  bool armed_ = false, silenced_ = false;
+  std::uint64_t seen_ = 0, steps_ = 0;
+  long long prearm_rejected_ = 0, prearm_heartbeats_ = 0, next_sample_ = 0;
+  double wall0_ = 0, last_command_wall_ = 0, last_command_t_ = 0;
+};
+
+}  // namespace spinner::examples
