@@ -49,6 +49,7 @@
 #include "diagrams/simulator/integrator_factory.h"
 #include "diagrams/simulator/simulator.h"
 #include "diagrams/spinner/simulated_vehicle.h"
+#include "examples/support/config_values.h"
 #include "examples/support/fcu_emulator_runner.h"
 #include "examples/support/results.h"
 #include "examples/support/study_options.h"
@@ -61,6 +62,8 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
+using examples::Vector3;
 namespace hw = systems::hardware;
 
 constexpr const char* kEmulatorYaml = R"(scene: garage     # garage (physics::MakeGarage, default options) | none (no LiDAR)
@@ -81,7 +84,7 @@ silence:                          # the link-loss test: nothing sent in [at_s, a
   duration_s: 0.0
 mavlink:
   bind_address: 127.0.0.1
-  bind_port: 0                    # 0: ephemeral (the ready line says which)
+  bind_port: 14550                # the usual MAVLink UDP port; 0: ephemeral (the ready line says which)
 livox:
   host_address: 127.0.0.1         # where the flyer listens
   point_port: 56300
@@ -120,11 +123,6 @@ double NonNegative(const Config& c, const std::string& key) {
   if (!(v >= 0.0)) c.ThrowInvalid(key, "must be >= 0");
   return v;
 }
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
-}
 int Port(const Config& c, const std::string& key, int min) {
   const int v = c.GetInt(key);
   if (v < min || v > 65535) c.ThrowInvalid(key, "must be a UDP port in " + std::to_string(min) + "..65535");
@@ -138,12 +136,6 @@ std::string Address(const Config& c, const std::string& key) {
   }
   return a;
 }
-Eigen::Vector3d Vector3(const Config& c, const std::string& key) {
-  const auto v = c.GetDoubles(key);
-  if (v.size() != 3) c.ThrowInvalid(key, "needs three numbers");
-  return Eigen::Vector3d(v[0], v[1], v[2]);
-}
-
 EmulatorConfig ReadConfig(const Config& c) {
   EmulatorConfig e;
   const std::string scene = c.GetString("scene");

@@ -46,6 +46,7 @@
 
 #include "diagrams/diagram_builder.h"
 #include "diagrams/simulator/simulator.h"
+#include "examples/support/config_values.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/progress_bar.h"
 #include "examples/support/results.h"
@@ -61,6 +62,7 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
 using systems::DiagramBuilder;
 using systems::Lidar;
 using systems::LidarParams;
@@ -97,12 +99,6 @@ garage:
   voxel_m: 0.2
   top_view_points: 20000          # per configuration, in the figure
 )"};
-
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
-}
 
 LidarParams MakeLidarParams(const Config& c, double tilt_deg, std::uint64_t seed) {
   LidarParams p;

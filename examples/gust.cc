@@ -59,6 +59,7 @@
 #include "diagrams/simulator/simulator.h"
 #include "diagrams/spinner/flight_stack.h"
 #include "diagrams/spinner/simulated_vehicle.h"
+#include "examples/support/config_values.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/flight_config.h"
 #include "examples/support/progress_bar.h"
@@ -73,6 +74,8 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
+using examples::Vector3;
 using physics::SpinnerParams;
 using physics::SpinnerPlant;
 
@@ -124,18 +127,6 @@ struct StudyConfig {
   physics::DrydenParams dryden;
   double paper_max = 0.31, paper_mean = 0.12, paper_recovery = 12;
 };
-
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
-}
-
-Eigen::Vector3d Vector3(const Config& c, const std::string& key) {
-  const auto v = c.GetDoubles(key);
-  if (v.size() != 3) c.ThrowInvalid(key, "needs three numbers");
-  return Eigen::Vector3d(v[0], v[1], v[2]);
-}
 
 // "<Type>: [parameter ]<field> ..." from a block's parameter check -> ConfigError on
 // prefix.<field> if that key exists; otherwise rethrows.

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "diagrams/simulator/integrator_factory.h"
+#include "examples/support/config_values.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/integration_problem.h"
 #include "examples/support/progress_bar.h"
@@ -47,6 +48,7 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
 using examples::IntegrationProblem;
 using examples::RunMeasurement;
 
@@ -126,12 +128,6 @@ const examples::StudySpec& Spec() {
 
 bool IsSundials(const std::string& m) { return m.rfind("cvode-", 0) == 0 || m.rfind("arkode-", 0) == 0; }
 bool IsFixedStep(const std::string& m) { return m == "rk4" || m == "euler"; }
-
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
-}
 
 Eigen::Vector3d Vec3(const Config& c, const std::string& key) {
   const std::vector<double> v = c.GetDoubles(key);

@@ -46,6 +46,7 @@
 #include "diagrams/simulator/simulator.h"
 #include "diagrams/spinner/flight_stack.h"
 #include "diagrams/spinner/simulated_vehicle.h"
+#include "examples/support/config_values.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/flight_config.h"
 #include "examples/support/forest_route.h"
@@ -62,6 +63,8 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
+using examples::Vector3;
 using physics::SpinnerParams;
 
 constexpr const char* kStudyYaml = R"(scene: garage                            # garage | forest
@@ -134,18 +137,6 @@ struct MissionConfig {
   double paper_path = 63, paper_duration = 125;
   physics::WindFieldParams forest_wind;
 };
-
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
-}
-
-Eigen::Vector3d Vector3(const Config& c, const std::string& key) {
-  const auto v = c.GetDoubles(key);
-  if (v.size() != 3) c.ThrowInvalid(key, "needs three numbers");
-  return Eigen::Vector3d(v[0], v[1], v[2]);
-}
 
 Eigen::Vector2d Vector2(const Config& c, const std::string& key) {
   const auto v = c.GetDoubles(key);
@@ -431,8 +422,14 @@ void WriteFlightFiles(examples::Results* results, const std::filesystem::path& d
     }
     csv.Close();
   }
-  // The top view: the map's points under the paths.
-  const std::vector<Eigen::Vector3f>& map_points = f.map;
+  // The top view: the map's points within 0.8 m of the flight's heights (walls, pillars,
+  // cars, trunks; not the floor and the ceiling, which would cover everything), under the paths.
+  const double z_lo = *std::min_element(f.ref_z.begin(), f.ref_z.end()) - 0.8;
+  const double z_hi = *std::max_element(f.ref_z.begin(), f.ref_z.end()) + 0.8;
+  std::vector<Eigen::Vector3f> map_points;
+  for (const Eigen::Vector3f& p : f.map) {
+    if (p.z() >= z_lo && p.z() <= z_hi) map_points.push_back(p);
+  }
   const std::string top_name = "top_view" + tag + ".csv";
   {
     examples::CsvWriter csv(dir / top_name,
@@ -451,7 +448,7 @@ void WriteFlightFiles(examples::Results* results, const std::filesystem::path& d
   top.csv = top_name;
   top.kind = "map";
   top.y = {"map_x_m", "map_y_m", "ref_x_m", "ref_y_m", "est_x_m", "est_y_m", "true_x_m", "true_y_m"};
-  top.title = "Map (LIO, top view) with the reference, estimated and true paths";
+  top.title = "LIO map at flight height (top view), reference, estimated and true paths";
   results->AddFigure(top);
   examples::FigureSpec err;
   err.file = "estimation_error" + tag + ".png";

@@ -16,6 +16,7 @@
 #include "diagrams/diagram_builder.h"
 #include "diagrams/simulator/runge_kutta4_integrator.h"
 #include "diagrams/simulator/simulator.h"
+#include "examples/support/config_values.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/progress_bar.h"
 #include "examples/support/results.h"
@@ -32,6 +33,7 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
 using systems::DiagramBuilder;
 using systems::Simulator;
 
@@ -57,12 +59,6 @@ closed_loop:
   setpoint_m: 0.5
   settling_band: 0.02
 )"};
-
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
-}
 
 double NonNegative(const Config& c, const std::string& key) {
   const double v = c.GetDouble(key);

@@ -37,6 +37,7 @@
 #include "diagrams/diagram_builder.h"
 #include "diagrams/simulator/integrator_factory.h"
 #include "diagrams/simulator/simulator.h"
+#include "examples/support/config_values.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/progress_bar.h"
 #include "examples/support/results.h"
@@ -51,6 +52,7 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
 using physics::SpinnerParams;
 using physics::SpinnerPlant;
 
@@ -102,12 +104,6 @@ struct StudyConfig {
   std::string integrator;
   double sweep_lo_mm = 10, sweep_hi_mm = 50;
 };
-
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
-}
 
 StudyConfig ReadStudy(const Config& c, const SpinnerParams& vehicle) {
   StudyConfig s;

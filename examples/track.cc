@@ -32,6 +32,7 @@
 #include "diagrams/simulator/simulator.h"
 #include "diagrams/spinner/flight_stack.h"
 #include "diagrams/spinner/simulated_vehicle.h"
+#include "examples/support/config_values.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/flight_config.h"
 #include "examples/support/progress_bar.h"
@@ -46,6 +47,7 @@ namespace spinner {
 namespace {
 
 using examples::Config;
+using examples::Positive;
 using physics::SpinnerParams;
 
 constexpr const char* kStudyYaml = R"(study:
@@ -77,12 +79,6 @@ Eigen::Vector3d Vec3(const Config& c, const std::string& key) {
   const std::vector<double> v = c.GetDoubles(key);
   if (v.size() != 3) c.ThrowInvalid(key, "needs 3 values");
   return Eigen::Vector3d(v[0], v[1], v[2]);
-}
-
-double Positive(const Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0)) c.ThrowInvalid(key, "must be positive");
-  return v;
 }
 
 struct StudyConfig {

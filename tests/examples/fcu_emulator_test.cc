@@ -174,7 +174,7 @@ std::filesystem::path OutDir(const std::string& name) {
 // connects the flyer to the port it names.
 std::unique_ptr<Child> Start(Flyer* flyer, const std::filesystem::path& out, std::vector<std::string> args) {
   std::vector<std::string> all = {"--quiet", "--out", out.string(), "--set", "arm_timeout_s=20",
-                                  "--set", "stop_after_silence_s=0.5"};
+                                  "--set", "stop_after_silence_s=0.5", "--set", "mavlink.bind_port=0"};
   all.insert(all.end(), args.begin(), args.end());
   const auto livox = flyer->LivoxArgs();
   all.insert(all.end(), livox.begin(), livox.end());

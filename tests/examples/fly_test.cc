@@ -59,7 +59,7 @@ HilRun FlyAgainstEmulator(const std::string& name, const std::vector<std::string
   std::vector<std::string> emu_args = {"--quiet", "--out", emu_dir.string(),
                                        "--set", "livox.point_port=" + std::to_string(point_port),
                                        "--set", "livox.imu_port=" + std::to_string(imu_port),
-                                       "--set", "stop_after_silence_s=1.5"};
+                                       "--set", "stop_after_silence_s=1.5", "--set", "mavlink.bind_port=0"};
   for (const std::string& s : emulator_sets) emu_args.insert(emu_args.end(), {"--set", s});
   ChildProcess emulator("spinner-fcu-emulator", emu_args, emu_dir / "log.txt");
   const std::string ready = emulator.ReadLine(20.0);

@@ -1,0 +1,180 @@
+// bench_fcu_latency: end-to-end latency of the hardware backend (issue 8, benchmark), from an
+// IMU frame arriving to the rotor command it caused leaving, over real UDP on 127.0.0.1.
+//
+// A peer thread plays the flight controller: it sends HIGHRES_IMU at 400 Hz on an absolute
+// clock, frame k carrying xgyro = k, and stamps each send (CLOCK_MONOTONIC). The flyer is the
+// hardware backend's chain on the RealtimeExecutor:
+//
+//   (HIGHRES_IMU) ~~> [FcuImuSource] --gyro--> [ZeroOrderHold: INDI's discrete update]
+//                     --> [Gain] --rpm_cmd--> [FcuMotorSink] ~~> (SET_ACTUATOR_CONTROL_TARGET)
+//
+// The gain maps gyro x = k to controls[0] = k / 10^4, so the peer, busy-polling its socket,
+// knows which IMU frame each command carries; the latency of frame k is the arrival of the
+// first command carrying k minus frame k's send time. The chain's work is what the flight
+// stack's is (INDI's arithmetic is microseconds); "with the NMPC's share" adds a block that
+// computes for 4 ms at 100 Hz in the same loop (the NMPC's solve on this machine), which
+// delays whatever falls behind it -- the issue's "plus the NMPC's share".
+//
+// Configurations: the flight rates spinner-fly uses (poll 400 Hz, INDI 500 Hz, commands
+// 400 Hz), and everything at 1 kHz. Each idle and with the other core loaded. Prints p50, p99
+// and max in microseconds, and the frames that produced no command (superseded by the next
+// frame before a command went out). Goal: p99 <= 1 ms plus the NMPC's share.
+//
+//   bench_fcu_latency [seconds per run]   (default 5)
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "diagrams/diagram_builder.h"
+#include "diagrams/realtime/realtime_executor.h"
+#include "systems/hardware/fcu_blocks.h"
+#include "systems/hardware/mavlink_link.h"
+#include "systems/hardware/udp_transport.h"
+#include "systems/primitives/gain.h"
+#include "systems/primitives/zero_order_hold.h"
+
+namespace {
+
+namespace sys = spinner::systems;
+namespace hw = spinner::systems::hardware;
+
+constexpr double kMaxRpm = 28000.0;
+constexpr double kScale = 1e4;  // controls[0] = k / kScale
+
+double Now() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Computes for `busy_s` every `period` (the NMPC's share of the loop).
+class Busy final : public sys::LeafSystem {
+ public:
+  Busy(double period, double busy_s) {
+    DeclarePeriodicPublishEvent(period, 0.0033, [busy_s](const sys::Context&) {
+      const double t0 = Now();
+      volatile double x = 0;
+      while (Now() - t0 < busy_s) x = x + 1.0;
+    });
+  }
+};
+
+struct Config {
+  const char* name;
+  double poll_hz, indi_hz, command_hz;
+  bool nmpc_share;
+};
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(std::min<double>(v.size() - 1, std::floor(q * (v.size() - 1))))];
+}
+
+void RunOne(const Config& c, double seconds, bool loaded) {
+  hw::UdpTransportParams fp;  // the flyer's socket
+  auto flyer_link = std::make_shared<hw::MavlinkLink>(std::make_unique<hw::UdpTransport>(fp));
+  const int flyer_port = static_cast<hw::UdpTransport&>(flyer_link->transport()).local_port();
+  hw::UdpTransportParams pp;  // the peer's (the FCU's)
+  pp.remote_address = "127.0.0.1";
+  pp.remote_port = flyer_port;
+  hw::MavlinkLinkParams fcu_ids;
+  fcu_ids.component_id = 1;
+  hw::MavlinkLink peer(std::make_unique<hw::UdpTransport>(pp), fcu_ids);
+  static_cast<hw::UdpTransport&>(flyer_link->transport())
+      .SetRemote("127.0.0.1", static_cast<hw::UdpTransport&>(peer.transport()).local_port());
+
+  sys::DiagramBuilder builder;
+  hw::FcuImuSourceParams ip;
+  ip.rate_hz = c.poll_hz;
+  auto* imu = builder.AddSystem<hw::FcuImuSource>(flyer_link, ip);
+  auto* indi = builder.AddSystem<sys::ZeroOrderHold>(1.0 / c.indi_hz, 3);
+  auto* gain = builder.AddSystem<sys::Gain>(kMaxRpm / kScale, 3);
+  hw::FcuMotorSinkParams mp;
+  mp.max_rpm = kMaxRpm;
+  mp.rate_hz = c.command_hz;
+  auto* motors = builder.AddSystem<hw::FcuMotorSink>(flyer_link, mp);
+  builder.Connect(imu->get_gyro_output_port(), indi->get_input_port(0));
+  builder.Connect(indi->get_output_port(0), gain->get_input_port(0));
+  builder.Connect(gain->get_output_port(0), motors->get_rpm_cmd_input_port());
+  if (c.nmpc_share) builder.AddSystem<Busy>(0.01, 0.004);
+  auto diagram = builder.Build();
+  sys::RealtimeExecutorOptions eo;
+  eo.duration = seconds;
+  sys::RealtimeExecutor ex(*diagram, eo);
+
+  const int frames = static_cast<int>(seconds * 400.0) - 40;
+  std::vector<double> sent(static_cast<size_t>(frames) + 1, NAN), latency;
+  latency.reserve(sent.size());
+  std::atomic<bool> stop{false};
+  std::thread load;
+  if (loaded) {
+    load = std::thread([&] {
+      volatile double x = 0;
+      while (!stop.load(std::memory_order_relaxed)) x = x + 1.0;
+    });
+  }
+  std::thread fcu([&] {
+    const double t0 = Now() + 0.1;
+    std::vector<char> seen(sent.size(), 0);
+    int next = 1;
+    while (!stop.load()) {
+      const double now = Now();
+      if (next <= frames && now >= t0 + next / 400.0) {
+        hw::HighresImu m;
+        m.xgyro = static_cast<float>(next);
+        m.zacc = -9.81f;
+        m.time_usec = static_cast<std::uint64_t>(now * 1e6);
+        m.fields_updated = 0x3F;
+        sent[static_cast<size_t>(next)] = Now();
+        peer.Send(m);
+        ++next;
+      }
+      peer.Poll(Now());
+      const auto& cmd = peer.actuator_target();
+      if (cmd.count > 0) {
+        const int k = static_cast<int>(std::lround(cmd.message.controls[0] * kScale));
+        if (k >= 1 && k <= frames && !seen[static_cast<size_t>(k)]) {
+          seen[static_cast<size_t>(k)] = 1;
+          latency.push_back(cmd.time - sent[static_cast<size_t>(k)]);
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
+    }
+  });
+  ex.Run();
+  stop = true;
+  fcu.join();
+  if (load.joinable()) load.join();
+  for (double& l : latency) l *= 1e6;
+  std::printf("%-34s %-7s commands for %5zu of %d frames  latency p50 %7.0f us  p99 %7.0f us  max %7.0f us\n",
+              c.name, loaded ? "loaded" : "idle", latency.size(), frames, Quantile(latency, 0.5),
+              Quantile(latency, 0.99), Quantile(latency, 1.0));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const double seconds = argc > 1 ? std::atof(argv[1]) : 5.0;
+  std::printf("bench_fcu_latency: IMU frame arriving -> its rotor command leaving, UDP on 127.0.0.1, %.0f s per run\n",
+              seconds);
+  const Config configs[] = {
+      {"flight rates (400/500/400 Hz)", 400, 500, 400, false},
+      {"flight rates + NMPC share", 400, 500, 400, true},
+      {"1 kHz chain", 1000, 1000, 1000, false},
+      {"1 kHz chain + NMPC share", 1000, 1000, 1000, true},
+  };
+  for (const Config& c : configs) {
+    RunOne(c, seconds, false);
+    RunOne(c, seconds, true);
+  }
+  return 0;
+}
