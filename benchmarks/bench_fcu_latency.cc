@@ -15,8 +15,9 @@
 // computes for 4 ms at 100 Hz in the same loop (the NMPC's solve on this machine), which
 // delays whatever falls behind it -- the "plus the NMPC's share".
 //
-// Configurations: the flight rates spinner-fly uses (poll 400 Hz, INDI 500 Hz, commands
-// 400 Hz), and everything at 1 kHz. Each idle and with the other core loaded. Prints p50, p99
+// Configurations: periodic polling at the studies' rates (poll 400 Hz, INDI 500 Hz, commands
+// 400 Hz) and everything at 1 kHz; and spinner-fly's event-driven chain (FdNotifier wakes a
+// message event on the datagram: IMU source update, then the command). Each idle and with the other core loaded. Prints p50, p99
 // and max in microseconds, and the frames that produced no command (superseded by the next
 // frame before a command went out). Goal: p99 <= 1 ms plus the NMPC's share.
 //
@@ -34,6 +35,7 @@
 #include <vector>
 
 #include "diagrams/diagram_builder.h"
+#include "diagrams/realtime/fd_notifier.h"
 #include "diagrams/realtime/realtime_executor.h"
 #include "systems/hardware/fcu_blocks.h"
 #include "systems/hardware/mavlink_link.h"
@@ -71,6 +73,7 @@ struct Config {
   const char* name;
   double poll_hz, indi_hz, command_hz;
   bool nmpc_share;
+  bool event_driven = false;  ///< spinner-fly's default: the datagram wakes the chain
 };
 
 double Quantile(std::vector<double> v, double q) {
@@ -95,21 +98,40 @@ void RunOne(const Config& c, double seconds, bool loaded) {
   sys::DiagramBuilder builder;
   hw::FcuImuSourceParams ip;
   ip.rate_hz = c.poll_hz;
+  ip.periodic = !c.event_driven;
   auto* imu = builder.AddSystem<hw::FcuImuSource>(flyer_link, ip);
-  auto* indi = builder.AddSystem<sys::ZeroOrderHold>(1.0 / c.indi_hz, 3);
   auto* gain = builder.AddSystem<sys::Gain>(kMaxRpm / kScale, 3);
+  if (c.event_driven) {  // INDI's update runs in the chain (its arithmetic: microseconds)
+    builder.Connect(imu->get_gyro_output_port(), gain->get_input_port(0));
+  } else {
+    auto* indi = builder.AddSystem<sys::ZeroOrderHold>(1.0 / c.indi_hz, 3);
+    builder.Connect(imu->get_gyro_output_port(), indi->get_input_port(0));
+    builder.Connect(indi->get_output_port(0), gain->get_input_port(0));
+  }
   hw::FcuMotorSinkParams mp;
   mp.max_rpm = kMaxRpm;
   mp.rate_hz = c.command_hz;
   auto* motors = builder.AddSystem<hw::FcuMotorSink>(flyer_link, mp);
-  builder.Connect(imu->get_gyro_output_port(), indi->get_input_port(0));
-  builder.Connect(indi->get_output_port(0), gain->get_input_port(0));
   builder.Connect(gain->get_output_port(0), motors->get_rpm_cmd_input_port());
   if (c.nmpc_share) builder.AddSystem<Busy>(0.01, 0.004);
   auto diagram = builder.Build();
   sys::RealtimeExecutorOptions eo;
   eo.duration = seconds;
   sys::RealtimeExecutor ex(*diagram, eo);
+  std::unique_ptr<sys::FdNotifier> notifier;
+  if (c.event_driven) {  // as spinner-fly does it
+    sys::Context* imu_context = &diagram->GetMutableSubsystemContext(*imu, &ex.get_mutable_context());
+    const sys::Context* motor_context = &diagram->GetSubsystemContext(*motors, ex.get_context());
+    const int id = ex.AddMessageHandler([&, imu_context, motor_context](sys::Context&) {
+      sys::RunDiscreteUpdateNow(imu_context, [&](const sys::Context& ctx, sys::DiscreteValues* next) {
+        imu->Update(ctx, next);
+      });
+      motors->SendCommand(*motor_context);
+      notifier->Acknowledge();
+    });
+    notifier = std::make_unique<sys::FdNotifier>(
+        static_cast<const hw::UdpTransport&>(flyer_link->transport()).fd(), &ex, id);
+  }
 
   const int frames = static_cast<int>(seconds * 400.0) - 40;
   std::vector<double> sent(static_cast<size_t>(frames) + 1, NAN), latency;
@@ -151,6 +173,7 @@ void RunOne(const Config& c, double seconds, bool loaded) {
     }
   });
   ex.Run();
+  notifier.reset();
   stop = true;
   fcu.join();
   if (load.joinable()) load.join();
@@ -171,6 +194,8 @@ int main(int argc, char** argv) {
       {"flight rates + NMPC share", 400, 500, 400, true},
       {"1 kHz chain", 1000, 1000, 1000, false},
       {"1 kHz chain + NMPC share", 1000, 1000, 1000, true},
+      {"event-driven (spinner-fly)", 400, 0, 400, false, true},
+      {"event-driven + NMPC share", 400, 0, 400, true, true},
   };
   for (const Config& c : configs) {
     RunOne(c, seconds, false);

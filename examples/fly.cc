@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "diagrams/diagram_builder.h"
+#include "diagrams/realtime/fd_notifier.h"
 #include "diagrams/realtime/realtime_executor.h"
 #include "diagrams/spinner/flight_stack.h"
 #include "diagrams/spinner/hardware_vehicle.h"
@@ -56,7 +57,12 @@ constexpr const char* kFlyYaml = R"(fcu:                                     # t
   address: 127.0.0.1                     # where the FCU listens
   port: 14550
   signing_key_hex: ""                    # 64 hex digits: sign, and accept only signed frames
-  command_rate_hz: 400.0                 # SET_ACTUATOR_CONTROL_TARGET
+  command_rate_hz: 400.0                 # SET_ACTUATOR_CONTROL_TARGET (periodic; plus one per IMU frame)
+  # true: each arriving datagram wakes the loop (FdNotifier) and the IMU source, INDI and the
+  # motor command run at once (INDI on every gyro sample, at imu_rate_hz: the filters' rate);
+  # false: the blocks poll and update on their own periods (more latency, bench_fcu_latency).
+  event_driven: true
+  imu_rate_hz: 200.0                     # the FCU's HIGHRES_IMU rate
 livox:                                   # where the Mid-360 sends (this host's ports)
   bind_address: 127.0.0.1
   point_port: 56300
@@ -148,6 +154,17 @@ int Run(const examples::StudyOptions& options) {
   hw.livox_points.bind_port = Port(c, "livox.point_port", true);
   hw.livox_imu.bind_port = Port(c, "livox.imu_port", true);
   hw.imu_source.g_m_s2 = vehicle.gravity_m_s2;
+  const bool event_driven = c.GetBool("fcu.event_driven");
+  if (event_driven) {
+    hw.imu.periodic = false;
+    stack_params.indi.periodic = false;
+    stack_params.indi.update_rate_hz = c.GetDouble("fcu.imu_rate_hz");
+    try {
+      systems::ValidateIndiParams(stack_params.indi);
+    } catch (const std::invalid_argument& e) {
+      c.ThrowInvalid("fcu.imu_rate_hz", e.what());
+    }
+  }
 
   // The LIO starts at the hover point, level, spinning at the model's rate (the map's frame).
   systems::ImuParams mid360_imu;
@@ -215,6 +232,33 @@ int Run(const examples::StudyOptions& options) {
   };
   systems::RealtimeExecutor executor(*diagram, eo);
   executor_ptr = &executor;
+  // Event-driven: an arriving FCU datagram runs the IMU source, INDI and the command at once.
+  std::unique_ptr<systems::FdNotifier> notifier;
+  double imu_samples = 0;
+  if (event_driven) {
+    systems::Context& root = executor.get_mutable_context();
+    systems::Context* imu_context = &diagram->GetMutableSubsystemContext(*v.imu, &root);
+    systems::Context* indi_context = stack.indi ? &diagram->GetMutableSubsystemContext(*stack.indi, &root) : nullptr;
+    const systems::Context* motor_context = &diagram->GetSubsystemContext(*v.motors, root);
+    const int id = executor.AddMessageHandler([&, imu_context, indi_context, motor_context](systems::Context&) {
+      systems::RunDiscreteUpdateNow(imu_context, [&](const systems::Context& ctx, systems::DiscreteValues* next) {
+        v.imu->Update(ctx, next);
+      });
+      const double count = v.imu->get_sample_count_output_port().Eval(*imu_context)[0];
+      if (count > imu_samples) {
+        imu_samples = count;
+        if (indi_context != nullptr) {
+          systems::RunDiscreteUpdateNow(indi_context, [&](const systems::Context& ctx, systems::DiscreteValues* next) {
+            stack.indi->Update(ctx, next);
+          });
+        }
+        v.motors->SendCommand(*motor_context);
+      }
+      notifier->Acknowledge();
+    });
+    notifier = std::make_unique<systems::FdNotifier>(
+        static_cast<const systems::hardware::UdpTransport&>(v.link->transport()).fd(), &executor, id);
+  }
   if (!options.quiet()) {
     std::printf("spinner-fly: FCU at %s:%d (our port %d), Livox on ports %d/%d; hovering %.1f s\n",
                 hw.fcu.remote_address.c_str(), hw.fcu.remote_port,
@@ -224,6 +268,7 @@ int Run(const examples::StudyOptions& options) {
   }
   const auto wall0 = std::chrono::steady_clock::now();
   const systems::StopReason reason = executor.Run();
+  notifier.reset();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (loss.detected) std::printf("spinner-fly: FCU link lost at t = %.3f s (no frame for %.3f s): motors stopped\n",
                                  loss.time_s, loss.age_s);
@@ -276,6 +321,9 @@ int Run(const examples::StudyOptions& options) {
   results.Set("executor.overruns", static_cast<double>(st.overruns));
   results.Set("executor.max_handler_ms", 1e3 * st.max_handler_duration);
   results.Set("executor.environment", executor.environment().description);
+  results.Set("executor.event_driven", event_driven);
+  results.Set("executor.message_events", static_cast<double>(st.message_events));
+  results.Set("executor.message_latency_us.p99", 1e6 * st.message_latency.p99);
   results.Set("wire.mavlink_frames", static_cast<double>(v.link->frames()));
   results.Set("wire.mavlink_dropped", static_cast<double>(v.link->dropped()));
   results.Set("wire.mavlink_lost", static_cast<double>(v.link->lost()));

@@ -249,4 +249,15 @@ class RealtimeExecutor {
   int stop_signal_ = 0;
 };
 
+/// For a message handler: runs one leaf's discrete update `update(context, &next)` now, from
+/// the leaf's current state, and commits it (the leaf's outputs then see the new state) --
+/// e.g. a source block's poll followed by the controller that consumes it, in one handler.
+template <class Update>
+void RunDiscreteUpdateNow(Context* leaf_context, Update&& update) {
+  DiscreteValues& next = leaf_context->discrete_update_buffer();
+  next.SetFrom(leaf_context->get_discrete_state());
+  update(*leaf_context, &next);
+  leaf_context->get_mutable_discrete_state().Swap(&next);
+}
+
 }  // namespace spinner::systems

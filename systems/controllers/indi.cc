@@ -116,7 +116,7 @@ Indi::Indi(const IndiParams& params) : params_(params) {
   DeclareDiscreteState(initial);
   DeclareVectorOutputPort("rpm_cmd", 3, &Indi::CalcRpm, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("status", 3, &Indi::CalcStatus, OutputDependence::kStateOnly);
-  DeclarePeriodicDiscreteUpdateEvent(period_s(), 0.0, &Indi::Update);
+  if (params_.periodic) DeclarePeriodicDiscreteUpdateEvent(period_s(), 0.0, &Indi::Update);
 }
 
 Indi::Allocation Indi::Allocate(double collective_n, const Eigen::Vector2d& tau_xy_n_m) const {

@@ -84,6 +84,10 @@ class DiscreteValues;
 
 struct IndiParams {
   double update_rate_hz = 500.0;   ///< >= 200 Hz (the paper's rate)
+  /// true: a periodic update at update_rate_hz. false: no event of its own -- the owner calls
+  /// Update() on each new gyro sample (event-driven, as a flight controller's rate loop runs on
+  /// its gyro), which must then arrive at update_rate_hz (the filters' rate).
+  bool periodic = true;
   double filter_cutoff_hz = 30.0;  ///< H's natural frequency; below update_rate_hz / 2
   double filter_damping = 0.7;     ///< zeta
   // Vehicle (the paper's values by default; see configs/spinner.yaml).
@@ -148,8 +152,10 @@ class Indi final : public LeafSystem {
   };
   Diagnostics GetDiagnostics(const Context& context) const;
 
- private:
+  /// The update (the periodic event's, or the owner's with periodic = false).
   void Update(const Context& context, DiscreteValues* next) const;
+
+ private:
   void CalcRpm(const Context& context, Eigen::VectorXd* y) const;
   void CalcStatus(const Context& context, Eigen::VectorXd* y) const;
 

@@ -44,7 +44,7 @@ FcuImuSource::FcuImuSource(std::shared_ptr<MavlinkLink> link, const FcuImuSource
   DeclareVectorOutputPort("accel", 3, &FcuImuSource::CalcAccel, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("sample_count", 1, &FcuImuSource::CalcCount, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("sample_age", 1, &FcuImuSource::CalcAge, OutputDependence::kStateOnly);
-  DeclarePeriodicDiscreteUpdateEvent(1.0 / params_.rate_hz, 0.0, &FcuImuSource::Update);
+  if (params_.periodic) DeclarePeriodicDiscreteUpdateEvent(1.0 / params_.rate_hz, 0.0, &FcuImuSource::Update);
 }
 
 void FcuImuSource::Update(const Context& context, DiscreteValues* next) const {

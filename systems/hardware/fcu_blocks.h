@@ -52,6 +52,9 @@ struct FcuImuSourceParams {
   /// negated (B = diag(1, -1, -1) FRD; at rest the accelerometer reads +g along z); false:
   /// as sent.
   bool frd_to_flu = true;
+  /// false: no periodic poll -- the owner calls Update() when a datagram arrives (an
+  /// executor's message event, for the lowest IMU-to-command latency).
+  bool periodic = true;
 };
 
 class FcuImuSource final : public LeafSystem {

@@ -46,6 +46,9 @@ class UdpTransport final : public ByteTransport {
   const UdpTransportParams& params() const { return params_; }
   /// The bound port (the ephemeral one the kernel chose when bind_port was 0).
   int local_port() const { return local_port_; }
+  /// The socket, for poll() by a thread that wakes an executor when datagrams arrive
+  /// (never read from it there: Receive() stays the one reader).
+  int fd() const { return fd_; }
   /// True once a remote is known (configured, or a datagram has arrived).
   bool has_remote() const { return has_remote_; }
   /// Sets (or replaces) the fixed remote; throws like the constructor.

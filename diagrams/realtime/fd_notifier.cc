@@ -1,0 +1,37 @@
+#include "diagrams/realtime/fd_notifier.h"
+
+#include <poll.h>
+
+#include <chrono>
+#include <stdexcept>
+
+namespace spinner::systems {
+
+FdNotifier::FdNotifier(int fd, RealtimeExecutor* executor, int message_id)
+    : fd_(fd), executor_(executor), id_(message_id) {
+  if (fd < 0) throw std::invalid_argument("FdNotifier: invalid file descriptor");
+  if (executor == nullptr) throw std::invalid_argument("FdNotifier: executor is null");
+  thread_ = std::thread([this] { Loop(); });
+}
+
+FdNotifier::~FdNotifier() {
+  stop_.store(true);
+  if (thread_.joinable()) thread_.join();
+}
+
+void FdNotifier::Loop() {
+  while (!stop_.load(std::memory_order_relaxed)) {
+    pollfd p{fd_, POLLIN, 0};
+    if (poll(&p, 1, 20) <= 0 || (p.revents & POLLIN) == 0) continue;
+    const std::uint64_t seen = acknowledged_.load(std::memory_order_acquire);
+    executor_->Notify(id_);
+    notifications_.fetch_add(1, std::memory_order_relaxed);
+    for (int i = 0; i < 100 && acknowledged_.load(std::memory_order_acquire) == seen &&
+                    !stop_.load(std::memory_order_relaxed);
+         ++i) {
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    }
+  }
+}
+
+}  // namespace spinner::systems
