@@ -16,6 +16,7 @@ HardwareVehicle AddHardwareVehicle(systems::DiagramBuilder* builder, const Hardw
   v.motors = builder->AddNamedSystem<hw::FcuMotorSink>("fcu_motors", v.link, params.motors);
   v.heartbeat = builder->AddNamedSystem<hw::FcuHeartbeatSink>("fcu_heartbeat", v.link, params.heartbeat);
   v.link_health = builder->AddNamedSystem<hw::FcuLinkHealth>("fcu_link", v.link, params.link_health);
+  v.odometry = builder->AddNamedSystem<hw::FcuOdometrySink>("fcu_odometry", v.link, params.odometry);
   if (params.livox) {
     v.points = builder->AddNamedSystem<hw::LivoxPointSource>("livox_points",
                                                          std::make_unique<hw::UdpTransport>(params.livox_points),
@@ -44,6 +45,7 @@ void ConnectFlightStack(systems::DiagramBuilder* builder, const HardwareVehicle&
   if (stack.accel != nullptr) builder->Connect(vehicle.imu->get_accel_output_port(), *stack.accel);
   if (stack.rpm_meas != nullptr) builder->Connect(vehicle.rpm->get_rpm_output_port(), *stack.rpm_meas);
   builder->Connect(*stack.rpm_cmd, vehicle.motors->get_rpm_cmd_input_port());
+  builder->Connect(*stack.estimate, vehicle.odometry->get_estimate_input_port());
 }
 
 }  // namespace spinner::diagrams

@@ -10,6 +10,7 @@
 ///   (ESC_STATUS)  ~~> [FcuRpmSource "fcu_rpm"] --rpm--------------> stack.rpm_meas
 ///   stack.rpm_cmd ---> [FcuMotorSink "fcu_motors"] ~~> (SET_ACTUATOR_CONTROL_TARGET)
 ///                      [FcuHeartbeatSink "fcu_heartbeat"] ~~> (HEARTBEAT)
+///   stack.estimate --> [FcuOdometrySink "fcu_odometry"] ~~> (ODOMETRY: the estimate, for the FCU's log)
 ///   (any frame)   ~~> [FcuLinkHealth "fcu_link"] --link_health [4]-->
 ///   (Livox points) ~> [LivoxPointSource "livox_points"] --point_cloud--> stack.point_cloud
 ///   (Livox IMU)   ~~> [LivoxImuSource "livox_imu"] --imu_stamped-------> stack.lidar_imu
@@ -24,6 +25,7 @@
 #include "diagrams/diagram_builder.h"
 #include "diagrams/spinner/flight_stack.h"
 #include "systems/hardware/fcu_blocks.h"
+#include "systems/hardware/fcu_odometry_sink.h"
 #include "systems/hardware/livox_sources.h"
 #include "systems/hardware/mavlink_link.h"
 #include "systems/hardware/udp_transport.h"
@@ -39,6 +41,7 @@ struct HardwareVehicleParams {
   systems::hardware::FcuMotorSinkParams motors;
   systems::hardware::FcuHeartbeatSinkParams heartbeat;
   systems::hardware::FcuLinkHealthParams link_health;
+  systems::hardware::FcuOdometrySinkParams odometry;
   /// Where the Mid-360 sends points and IMU (its host ports; 56300 and 56400 by default).
   systems::hardware::UdpTransportParams livox_points{"0.0.0.0", 56300, "", 0};
   systems::hardware::UdpTransportParams livox_imu{"0.0.0.0", 56400, "", 0};
@@ -55,6 +58,7 @@ struct HardwareVehicle {
   systems::hardware::FcuMotorSink* motors = nullptr;
   systems::hardware::FcuHeartbeatSink* heartbeat = nullptr;
   systems::hardware::FcuLinkHealth* link_health = nullptr;
+  systems::hardware::FcuOdometrySink* odometry = nullptr;
   systems::hardware::LivoxPointSource* points = nullptr;  ///< null without livox
   systems::hardware::LivoxImuSource* lidar_imu = nullptr;  ///< null without livox
 };
@@ -63,7 +67,8 @@ struct HardwareVehicle {
 /// address if a socket cannot be bound, std::invalid_argument from the blocks' parameter checks.
 HardwareVehicle AddHardwareVehicle(systems::DiagramBuilder* builder, const HardwareVehicleParams& params);
 
-/// Connects the stack's inputs to the vehicle's sources and its rpm_cmd to the motor sink.
+/// Connects the stack's inputs to the vehicle's sources, its rpm_cmd to the motor sink and its
+/// estimate to the odometry sink.
 /// Throws std::invalid_argument if the stack estimates with LIO and the vehicle has no Livox
 /// blocks, or the stack expects an external state (not available from this vehicle).
 void ConnectFlightStack(systems::DiagramBuilder* builder, const HardwareVehicle& vehicle, const FlightStack& stack);

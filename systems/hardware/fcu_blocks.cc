@@ -9,19 +9,13 @@
 #include <utility>
 
 #include "systems/framework/state.h"
+#include "systems/hardware/parameter_checks.h"
 
 namespace spinner::systems::hardware {
 namespace {
 
-[[noreturn]] void Invalid(const char* block, const char* name, const std::string& why, double value) {
-  std::ostringstream os;
-  os << block << ": parameter " << name << " " << why << ", got " << value;
-  throw std::invalid_argument(os.str());
-}
-
-void CheckLink(const char* block, const std::shared_ptr<MavlinkLink>& link) {
-  if (link == nullptr) throw std::invalid_argument(std::string(block) + ": parameter link must not be null");
-}
+using internal::CheckLink;
+using internal::Invalid;
 
 void CheckRate(const char* block, double rate_hz) {
   if (!(std::isfinite(rate_hz) && rate_hz > 0.0)) Invalid(block, "rate_hz", "must be positive", rate_hz);

@@ -9,25 +9,16 @@
 #include <utility>
 
 #include "systems/framework/state.h"
+#include "systems/hardware/parameter_checks.h"
 
 namespace spinner::systems::hardware {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-[[noreturn]] void Invalid(const char* block, const char* name, const std::string& why, double value) {
-  std::ostringstream os;
-  os << block << ": parameter " << name << " " << why << ", got " << value;
-  throw std::invalid_argument(os.str());
-}
-
-void CheckRate(const char* block, const char* name, double rate_hz) {
-  if (!(std::isfinite(rate_hz) && rate_hz > 0.0)) Invalid(block, name, "must be finite and positive", rate_hz);
-}
-
-void CheckLink(const char* block, const std::shared_ptr<MavlinkLink>& link) {
-  if (link == nullptr) throw std::invalid_argument(std::string(block) + ": parameter link must not be null");
-}
+using internal::CheckLink;
+using internal::CheckRate;
+using internal::Invalid;
 
 std::uint64_t Microseconds(double t_s) { return static_cast<std::uint64_t>(std::max(0.0, std::round(t_s * 1e6))); }
 

@@ -7,21 +7,15 @@
 #include <utility>
 
 #include "systems/framework/state.h"
+#include "systems/hardware/parameter_checks.h"
 
 namespace spinner::systems::hardware {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-[[noreturn]] void Invalid(const char* block, const char* name, const std::string& why, double value) {
-  std::ostringstream os;
-  os << block << ": parameter " << name << " " << why << ", got " << value;
-  throw std::invalid_argument(os.str());
-}
-
-void CheckRate(const char* block, const char* name, double rate_hz) {
-  if (!(std::isfinite(rate_hz) && rate_hz > 0.0)) Invalid(block, name, "must be finite and positive", rate_hz);
-}
+using internal::CheckRate;
+using internal::Invalid;
 void CheckOffset(const char* block, double offset_s) {
   if (!(std::isfinite(offset_s) && std::abs(offset_s) < 9.0e9)) {
     Invalid(block, "time_offset_s", "must be finite and below 9e9 s in magnitude", offset_s);

@@ -14,6 +14,7 @@
 
 #include "systems/framework/state.h"
 #include "systems/hardware/fcu_blocks.h"
+#include "systems/hardware/fcu_odometry_sink.h"
 #include "systems/hardware/mavlink_link.h"
 #include "systems/hardware/udp_transport.h"
 #include "tests/test_utilities/expect_message.h"
@@ -478,6 +479,55 @@ TEST(FcuBlocksTest, BadParametersAreNamed) {
   EXPECT_MESSAGE(MavlinkLink(std::make_unique<UdpTransport>(UdpTransportParams{}), kp),
                  "MavlinkLink", "max_datagrams_per_poll");
   EXPECT_MESSAGE(MavlinkLink(nullptr), "MavlinkLink", "transport");
+}
+
+}  // namespace
+}  // namespace spinner::systems::hardware
+
+// --- FcuOdometrySink -----------------------------------------------------------------------
+
+namespace spinner::systems::hardware {
+namespace {
+
+TEST(FcuOdometrySinkTest, SendsTheEstimateInNedAndFrd) {
+  LinkPair pair = MakePair();
+  FcuOdometrySink sink(pair.jetson);
+  auto context = sink.CreateDefaultContext();
+  const double c = std::sqrt(0.5);
+  Eigen::VectorXd x(13);
+  x << 1, 2, 3, c, 0, 0, c, 1, 0, 0, 0.1, 0.2, 0.3;  // yawed 90 deg, moving along x_W
+  sink.get_estimate_input_port().FixValue(context.get(), x);
+  context->SetTime(2.5);
+  const Odometry m = sink.MakeOdometry(*context);
+  EXPECT_EQ(m.time_usec, 2500000u);
+  EXPECT_FLOAT_EQ(m.x, 1.0f);
+  EXPECT_FLOAT_EQ(m.y, -2.0f);
+  EXPECT_FLOAT_EQ(m.z, -3.0f);
+  // F Rz(90 deg) F = Rz(-90 deg); the sign of a quaternion is free.
+  const double s = m.q[0] >= 0 ? 1.0 : -1.0;
+  EXPECT_NEAR(s * m.q[0], c, 1e-6);
+  EXPECT_NEAR(s * m.q[1], 0.0, 1e-6);
+  EXPECT_NEAR(s * m.q[2], 0.0, 1e-6);
+  EXPECT_NEAR(s * m.q[3], -c, 1e-6);
+  // v_B = Rz(-90) (1, 0, 0) = (0, -1, 0), in FRD (0, 1, 0).
+  EXPECT_NEAR(m.vx, 0.0, 1e-6);
+  EXPECT_NEAR(m.vy, 1.0, 1e-6);
+  EXPECT_NEAR(m.vz, 0.0, 1e-6);
+  EXPECT_FLOAT_EQ(m.rollspeed, 0.1f);
+  EXPECT_FLOAT_EQ(m.pitchspeed, -0.2f);
+  EXPECT_FLOAT_EQ(m.yawspeed, -0.3f);
+  EXPECT_EQ(m.frame_id, 1);
+  EXPECT_EQ(m.child_frame_id, 12);
+  EXPECT_TRUE(std::isnan(m.pose_covariance[0]));
+  // The publish sends it; a NaN estimate is skipped.
+  sink.periodic_events().at(0).publish(*context);
+  EXPECT_TRUE(PollUntil(pair.fcu.get(), 0.0, [&] { return pair.fcu->frames() >= 1; }));
+  x[0] = std::nan("");
+  sink.get_estimate_input_port().FixValue(context.get(), x);
+  sink.periodic_events().at(0).publish(*context);
+  EXPECT_EQ(sink.skipped(), 1u);
+  EXPECT_NE(MessageOf([&] { FcuOdometrySink bad(pair.jetson, FcuOdometrySinkParams{0.0}); }).find("rate_hz"),
+            std::string::npos);
 }
 
 }  // namespace
