@@ -22,8 +22,9 @@ spinner_executable(NAME bench_voxel_map SOURCES bench_voxel_map.cc
   DEPS spinner_systems_estimators benchmark::benchmark)
 # LIO time per 20,000-point frame, spinning at 9.3 rad/s in the garage (issue 7).
 spinner_executable(NAME bench_lio SOURCES bench_lio.cc
-  DEPS spinner_systems_estimators spinner_systems_sensors spinner_systems_primitives spinner_simulator
+  DEPS spinner_examples_support spinner_systems_estimators spinner_systems_sensors spinner_systems_primitives spinner_simulator
        spinner_diagrams spinner_physics benchmark::benchmark)
 # End-to-end latency, IMU frame in -> rotor command out, over UDP on loopback (issue 8).
 spinner_executable(NAME bench_fcu_latency SOURCES bench_fcu_latency.cc
-  DEPS spinner_realtime spinner_systems_hardware spinner_systems_primitives spinner_diagrams)
+  DEPS spinner_realtime spinner_systems_hardware spinner_systems_primitives spinner_diagrams
+       spinner_examples_support)

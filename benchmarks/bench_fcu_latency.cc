@@ -36,6 +36,7 @@
 
 #include "diagrams/diagram_builder.h"
 #include "diagrams/realtime/fd_notifier.h"
+#include "examples/support/statistics.h"
 #include "diagrams/realtime/realtime_executor.h"
 #include "systems/hardware/fcu_blocks.h"
 #include "systems/hardware/mavlink_link.h"
@@ -75,12 +76,6 @@ struct Config {
   bool nmpc_share;
   bool event_driven = false;  ///< spinner-fly's default: the datagram wakes the chain
 };
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(std::min<double>(v.size() - 1, std::floor(q * (v.size() - 1))))];
-}
 
 void RunOne(const Config& c, double seconds, bool loaded) {
   hw::UdpTransportParams fp;  // the flyer's socket
@@ -179,8 +174,8 @@ void RunOne(const Config& c, double seconds, bool loaded) {
   if (load.joinable()) load.join();
   for (double& l : latency) l *= 1e6;
   std::printf("%-34s %-7s commands for %5zu of %d frames  latency p50 %7.0f us  p99 %7.0f us  max %7.0f us\n",
-              c.name, loaded ? "loaded" : "idle", latency.size(), frames, Quantile(latency, 0.5),
-              Quantile(latency, 0.99), Quantile(latency, 1.0));
+              c.name, loaded ? "loaded" : "idle", latency.size(), frames, spinner::examples::Percentile(latency, 0.5),
+              spinner::examples::Percentile(latency, 0.99), spinner::examples::Percentile(latency, 1.0));
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "diagrams/diagram_builder.h"
+#include "examples/support/statistics.h"
 #include "diagrams/simulator/simulator.h"
 #include "physics/scene_generators.h"
 #include "systems/estimators/lio_filter.h"
@@ -34,6 +35,8 @@
 namespace spinner::systems::estimators {
 namespace {
 
+using examples::Percentile;
+
 constexpr double kDurationS = 8.0;
 
 struct Recording {
@@ -44,15 +47,6 @@ struct Recording {
   Eigen::Isometry3d X_WI_end;
   std::vector<Eigen::Vector3d> p_WI_frame_end;  ///< the truth at each frame's end
 };
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const size_t i = static_cast<size_t>(std::floor(pos));
-  const size_t j = std::min(i + 1, v.size() - 1);
-  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
-}
 
 const Recording& Record() {
   static const Recording rec = [] {

@@ -25,6 +25,7 @@
 
 #include "diagrams/diagram.h"
 #include "diagrams/diagram_builder.h"
+#include "examples/support/statistics.h"
 #include "diagrams/simulator/integrator_factory.h"
 #include "diagrams/simulator/simulator.h"
 #include "diagrams/spinner/flight_stack.h"
@@ -37,6 +38,8 @@
 namespace spinner::diagrams {
 namespace {
 
+using examples::Percentile;
+
 constexpr double kFlightS = 10.0;
 constexpr double kModelSpinRate = 9.3;
 
@@ -44,15 +47,6 @@ struct Samples {
   std::vector<double> solve_ms, iterations;
   double cold_ms = 0.0, failures = 0.0, solves = 0.0, max_error_m = 0.0;
 };
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const size_t i = static_cast<size_t>(std::floor(pos));
-  const size_t j = std::min(i + 1, v.size() - 1);
-  return v[i] + (pos - static_cast<double>(i)) * (v[j] - v[i]);
-}
 
 Samples FlyLemniscate(bool exact_hessian) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();

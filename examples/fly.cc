@@ -36,6 +36,7 @@
 #include "diagrams/realtime/realtime_executor.h"
 #include "diagrams/spinner/flight_stack.h"
 #include "diagrams/spinner/hardware_vehicle.h"
+#include "diagrams/spinner/simulated_vehicle.h"
 #include "examples/support/csv_writer.h"
 #include "examples/support/flight_config.h"
 #include "examples/support/results.h"
@@ -75,22 +76,7 @@ flight:
   realtime_priority: true                # try SCHED_FIFO and mlockall
 )";
 
-std::string FlyFlightYaml() {
-  // The hardware flies on its own estimate: the LIO is the default.
-  std::string yaml(examples::FlightConfigYaml());
-  const std::string from = "estimator: state_sensor", to = "estimator: lio         ";
-  const size_t at = yaml.find(from);
-  if (at == std::string::npos) throw std::logic_error("fly: FlightConfigYaml has no 'estimator: state_sensor'");
-  yaml.replace(at, from.size(), to);
-  // On the wall clock a solve may take one NMPC period, not the studies' allowance.
-  const std::string key = "max_solve_time_s: ";
-  const size_t l = yaml.find(key);
-  if (l == std::string::npos) throw std::logic_error("fly: FlightConfigYaml has no 'max_solve_time_s'");
-  const size_t value = l + key.size(), end = yaml.find_first_of(" \n", value);
-  yaml.replace(value, end - value, "0.0");
-  return yaml;
-}
-
+// The hardware flies on its own estimate (the LIO), and a solve may take one NMPC period.
 const examples::StudySpec& Spec() {
   static const examples::StudySpec spec{
       "fly",
@@ -98,7 +84,7 @@ const examples::StudySpec& Spec() {
       "talking MAVLink to the flight controller and Livox SDK2 to the Mid-360 at the configured "
       "addresses (spinner-fcu-emulator stands in for both); hovers at flight.hover_position_m and "
       "records the same CSV and results.json as a simulated run.",
-      std::string(physics::DefaultSpinnerYaml()) + kFlyYaml + FlyFlightYaml()};
+      std::string(physics::DefaultSpinnerYaml()) + kFlyYaml + examples::FlightConfigYaml("lio", true)};
   return spec;
 }
 
@@ -167,14 +153,8 @@ int Run(const examples::StudyOptions& options) {
   }
 
   // The LIO starts at the hover point, level, spinning at the model's rate (the map's frame).
-  systems::ImuParams mid360_imu;
-  systems::LidarParams mid360;
-  systems::SetMid360ImuMount(mid360.p_BS_m, mid360.q_BS, &mid360_imu);
   {
-    diagrams::SimulatedVehicleParams mounts;  // only its Mid-360 mount is read
-    mounts.lidar = mid360;
-    mounts.lidar_imu = mid360_imu;
-    diagrams::SetLioMounts(mounts, &stack_params.lio);
+    diagrams::SetLioMounts(systems::LidarParams{}, systems::ImuParams{}, &stack_params.lio);  // SPINNER's Mid-360
     Eigen::VectorXd x0 = Eigen::VectorXd::Zero(13);
     x0.head<3>() = hover;
     x0[3] = 1.0;

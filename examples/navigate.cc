@@ -102,17 +102,7 @@ forest_wind:
   convection_speed_m_s: 1.6
 )";
 
-// The shared flight configuration, with the LIO as the default estimator (missions fly on it;
-// --set estimator=state_sensor flies them on the state sensor instead).
-std::string MissionFlightYaml() {
-  std::string yaml(examples::FlightConfigYaml());
-  const std::string from = "estimator: state_sensor", to = "estimator: lio         ";
-  const size_t at = yaml.find(from);
-  if (at == std::string::npos) throw std::logic_error("navigate: FlightConfigYaml has no 'estimator: state_sensor'");
-  yaml.replace(at, from.size(), to);
-  return yaml;
-}
-
+// Missions fly on the LIO by default (--set estimator=state_sensor flies them on the state feed).
 const examples::StudySpec& Spec() {
   static const examples::StudySpec spec{
       "navigate",
@@ -120,7 +110,7 @@ const examples::StudySpec& Spec() {
       "waypoints in a parking garage (63 m) or a windy forest (~50 m), flown by NMPC + INDI on "
       "the vehicle's own LiDAR-inertial odometry; reports completion, clearance, ATE, drift, "
       "tracking error, LIO timing and the map. study=spin_rates: the garage at three plates.",
-      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml + MissionFlightYaml()};
+      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml + examples::FlightConfigYaml("lio", false)};
   return spec;
 }
 

@@ -53,12 +53,16 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
 }
 
 void SetLioMounts(const SimulatedVehicleParams& params, systems::estimators::LidarInertialOdometryParams* lio) {
-  systems::ImuParams imu = params.lidar_imu;
-  systems::SetMid360ImuMount(params.lidar.p_BS_m, params.lidar.q_BS, &imu);
+  SetLioMounts(params.lidar, params.lidar_imu, lio);
+}
+
+void SetLioMounts(const systems::LidarParams& lidar, systems::ImuParams imu,
+                  systems::estimators::LidarInertialOdometryParams* lio) {
+  systems::SetMid360ImuMount(lidar.p_BS_m, lidar.q_BS, &imu);
   lio->q_BI = imu.q_BI;
   lio->p_BI_m = imu.p_BI_m;
   const Eigen::Isometry3d X_BI = Eigen::Translation3d(imu.p_BI_m) * imu.q_BI;
-  const Eigen::Isometry3d X_BS = Eigen::Translation3d(params.lidar.p_BS_m) * params.lidar.q_BS.normalized();
+  const Eigen::Isometry3d X_BS = Eigen::Translation3d(lidar.p_BS_m) * lidar.q_BS.normalized();
   lio->filter.X_IL = X_BI.inverse(Eigen::Isometry) * X_BS;
 }
 

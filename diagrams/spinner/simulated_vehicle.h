@@ -70,6 +70,10 @@ struct SimulatedVehicle {
 /// The LIO's mounts for this vehicle's LiDAR and its IMU: X_BI (the Mid-360 IMU's, as
 /// AddSimulatedVehicle mounts it) and X_IL = X_BI^-1 X_BS.
 void SetLioMounts(const SimulatedVehicleParams& params, systems::estimators::LidarInertialOdometryParams* lio);
+/// The same for a Mid-360 at `lidar`'s mount with its IMU (`lidar_imu`'s noise; the mount is
+/// SetMid360ImuMount's): what the hardware vehicle's LIO needs too.
+void SetLioMounts(const systems::LidarParams& lidar, systems::ImuParams lidar_imu,
+                  systems::estimators::LidarInertialOdometryParams* lio);
 
 /// Adds and wires the vehicle (file comment); rpm_cmd is left for the caller.
 SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,

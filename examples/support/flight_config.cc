@@ -103,6 +103,19 @@ int WholeNumber(const Config& c, const std::string& key) {
 
 std::string_view FlightConfigYaml() { return kYaml; }
 
+std::string FlightConfigYaml(std::string_view estimator, bool real_time) {
+  std::string yaml(kYaml);
+  const auto replace_value = [&yaml](const std::string& key, std::string_view value) {
+    const size_t at = yaml.find(key);
+    if (at == std::string::npos) throw std::logic_error("FlightConfigYaml: no key '" + key + "'");
+    const size_t begin = at + key.size(), end = yaml.find_first_of(" \n", begin);
+    yaml.replace(begin, end - begin, value);
+  };
+  replace_value("\nestimator: ", estimator);
+  if (real_time) replace_value("max_solve_time_s: ", "0.0");
+  return yaml;
+}
+
 diagrams::FlightStackParams LoadFlightStackParams(const Config& c,
                                                   const physics::SpinnerParams& vehicle) {
   diagrams::FlightStackParams gains;

@@ -36,6 +36,9 @@ namespace spinner::examples {
 
 /// The defaults of the file comment's keys (Table III weights, the paper's N and dt).
 std::string_view FlightConfigYaml();
+/// The same defaults with `estimator` as the default estimator ("state_sensor" or "lio"), and
+/// with real_time the NMPC's time limit at one period (max_solve_time_s 0: spinner-fly's).
+std::string FlightConfigYaml(std::string_view estimator, bool real_time);
 
 /// controller.* over the vehicle's fields (diagrams::FlightStackParamsFor).
 /// @throws ConfigError naming the key.
