@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(spinner LANGUAGES CXX)
+project(spinner VERSION 0.2.0 LANGUAGES CXX)
 
 # Spinner is C++17 on purpose: Simbody.h does not compile as C++20.
 set(CMAKE_CXX_STANDARD 17)
@@ -11,12 +11,17 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-include(cmake/SpinnerDependencies.cmake)
+# "spinner/<folder>/..." resolves to the source tree (see cmake/SpinnerTargets.cmake).
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/include)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/include/spinner SYMBOLIC)
+
 include(cmake/SpinnerTargets.cmake)
+include(cmake/SpinnerDependencies.cmake)
 
 enable_testing()
 
 add_subdirectory(systems/framework)
+add_subdirectory(study)
 add_subdirectory(diagrams)
 add_subdirectory(diagrams/simulator)
 add_subdirectory(diagrams/realtime)
@@ -33,3 +38,5 @@ add_subdirectory(examples/support)
 add_subdirectory(examples)
 add_subdirectory(benchmarks)
 add_subdirectory(tests)
+
+include(cmake/SpinnerInstall.cmake)

@@ -34,15 +34,15 @@
 #include <thread>
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/realtime/fd_notifier.h"
-#include "examples/support/statistics.h"
-#include "diagrams/realtime/realtime_executor.h"
-#include "systems/hardware/fcu_blocks.h"
-#include "systems/hardware/mavlink_link.h"
-#include "systems/hardware/udp_transport.h"
-#include "systems/primitives/gain.h"
-#include "systems/primitives/zero_order_hold.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/realtime/fd_notifier.h"
+#include "spinner/study/statistics.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
+#include "spinner/systems/hardware/fcu_blocks.h"
+#include "spinner/systems/hardware/mavlink_link.h"
+#include "spinner/systems/hardware/udp_transport.h"
+#include "spinner/systems/primitives/gain.h"
+#include "spinner/systems/primitives/zero_order_hold.h"
 
 namespace {
 
@@ -174,8 +174,8 @@ void RunOne(const Config& c, double seconds, bool loaded) {
   if (load.joinable()) load.join();
   for (double& l : latency) l *= 1e6;
   std::printf("%-34s %-7s commands for %5zu of %d frames  latency p50 %7.0f us  p99 %7.0f us  max %7.0f us\n",
-              c.name, loaded ? "loaded" : "idle", latency.size(), frames, spinner::examples::Percentile(latency, 0.5),
-              spinner::examples::Percentile(latency, 0.99), spinner::examples::Percentile(latency, 1.0));
+              c.name, loaded ? "loaded" : "idle", latency.size(), frames, spinner::study::Percentile(latency, 0.5),
+              spinner::study::Percentile(latency, 0.99), spinner::study::Percentile(latency, 1.0));
 }
 
 }  // namespace

@@ -11,11 +11,11 @@
 
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/gain.h"
-#include "systems/primitives/integrator_block.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/gain.h"
+#include "spinner/systems/primitives/integrator_block.h"
 
 namespace spinner::systems {
 namespace {

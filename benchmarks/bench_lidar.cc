@@ -29,12 +29,12 @@
 
 #include <embree3/rtcore.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "physics/scene_embree.h"
-#include "physics/scene_generators.h"
-#include "systems/sensors/lidar.h"
-#include "systems/sensors/prescribed_spin.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/physics/scene_embree.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/systems/sensors/lidar.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
 
 namespace spinner {
 namespace {

@@ -22,20 +22,20 @@
 #include <memory>
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "examples/support/statistics.h"
-#include "diagrams/simulator/simulator.h"
-#include "physics/scene_generators.h"
-#include "systems/estimators/lio_filter.h"
-#include "systems/primitives/vector_log.h"
-#include "systems/sensors/imu.h"
-#include "systems/sensors/lidar.h"
-#include "systems/sensors/prescribed_spin.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/study/statistics.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/systems/estimators/lio_filter.h"
+#include "spinner/systems/primitives/vector_log.h"
+#include "spinner/systems/sensors/imu.h"
+#include "spinner/systems/sensors/lidar.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
 
 namespace spinner::systems::estimators {
 namespace {
 
-using examples::Percentile;
+using study::Percentile;
 
 constexpr double kDurationS = 8.0;
 

@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-#include "optimization/minco.h"
+#include "spinner/optimization/minco.h"
 
 namespace spinner::optimization {
 namespace {

@@ -23,22 +23,22 @@
 #include <string>
 #include <vector>
 
-#include "diagrams/diagram.h"
-#include "diagrams/diagram_builder.h"
-#include "examples/support/statistics.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "diagrams/spinner/flight_stack.h"
-#include "diagrams/spinner/simulated_vehicle.h"
-#include "physics/spinner_plant.h"
-#include "systems/planning/lemniscate.h"
-#include "systems/planning/reference.h"
-#include "systems/primitives/constant.h"
+#include "spinner/diagrams/diagram.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/study/statistics.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/planning/lemniscate.h"
+#include "spinner/systems/planning/reference.h"
+#include "spinner/systems/primitives/constant.h"
 
 namespace spinner::diagrams {
 namespace {
 
-using examples::Percentile;
+using study::Percentile;
 
 constexpr double kFlightS = 10.0;
 constexpr double kModelSpinRate = 9.3;

@@ -16,9 +16,9 @@
 
 #include <Eigen/Core>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/realtime/realtime_executor.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace {
 

@@ -16,9 +16,9 @@
 #include <memory>
 #include <string>
 
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "physics/spinner_plant.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/physics/spinner_plant.h"
 
 namespace spinner::physics {
 namespace {

@@ -23,8 +23,8 @@
 
 #include <Eigen/Core>
 
-#include "systems/estimators/plane_fit.h"
-#include "systems/estimators/voxel_map.h"
+#include "spinner/systems/estimators/plane_fit.h"
+#include "spinner/systems/estimators/voxel_map.h"
 
 namespace spinner::systems::estimators {
 namespace {

@@ -8,6 +8,8 @@ find_package(SUNDIALS REQUIRED)
 find_package(Simbody REQUIRED)
 find_package(embree 3.13 REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(Threads REQUIRED)
+find_package(tinyobjloader REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 include(GoogleTest)
@@ -15,7 +17,7 @@ include(GoogleTest)
 # --- SUNDIALS 6 and Simbody in one process ------------------------------------
 # libSimTKmath.so exports its own bundled SUNDIALS 2.x symbols (N_VNew_Serial,
 # N_VLinearSum, DenseGETRF, ...). Linked naively, either SUNDIALS 6 silently
-# computes wrong results or Simbody's CPodes aborts (shared/NOTES-deps.md).
+# computes wrong results or Simbody's CPodes aborts (see docs/design.md, "Dependencies").
 # What works: SUNDIALS' *static* archives on the link line *before* the SimTK
 # libraries, and --exclude-libs,ALL so that the executable does not export the
 # archives' symbols for SimTKmath to bind to. This one interface target is the
@@ -27,9 +29,11 @@ target_link_libraries(spinner_deps_sundials_simbody INTERFACE
   SUNDIALS::sunmatrixdense_static SUNDIALS::sunlinsoldense_static
   SimTKsimbody SimTKmath SimTKcommon)
 target_link_options(spinner_deps_sundials_simbody INTERFACE "LINKER:--exclude-libs,ALL")
+spinner_dependency_target(spinner_deps_sundials_simbody)
 
 add_library(spinner_deps_ipopt INTERFACE)
 target_link_libraries(spinner_deps_ipopt INTERFACE PkgConfig::IPOPT)
+spinner_dependency_target(spinner_deps_ipopt)
 
 # Debian's libsimbody 3.7 is built without NDEBUG, and some Simbody classes
 # have debug-only members (StateImpl): a file that includes Simbody.h under

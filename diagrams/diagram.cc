@@ -1,4 +1,4 @@
-#include "diagrams/diagram.h"
+#include "spinner/diagrams/diagram.h"
 
 #include <algorithm>
 #include <functional>

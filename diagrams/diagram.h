@@ -14,7 +14,7 @@
 #include <string_view>
 #include <vector>
 
-#include "systems/framework/system.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "diagrams/diagram_builder.h"
+#include "spinner/diagrams/diagram_builder.h"
 
 #include <algorithm>
 #include <functional>

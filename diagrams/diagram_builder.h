@@ -25,7 +25,7 @@
 #include <utility>
 #include <vector>
 
-#include "diagrams/diagram.h"
+#include "spinner/diagrams/diagram.h"
 
 namespace spinner::systems {
 

@@ -45,25 +45,25 @@
 #include <stdexcept>
 #include <string>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "diagrams/spinner/simulated_vehicle.h"
-#include "examples/support/config_values.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/study/config_values.h"
 #include "examples/support/fcu_emulator_runner.h"
-#include "examples/support/results.h"
-#include "examples/support/study_options.h"
-#include "physics/scene_generators.h"
-#include "physics/spinner_params.h"
-#include "systems/hardware/fcu_emulator_blocks.h"
-#include "systems/hardware/udp_transport.h"
+#include "spinner/study/results.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/systems/hardware/fcu_emulator_blocks.h"
+#include "spinner/systems/hardware/udp_transport.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
-using examples::Vector3;
+using study::Config;
+using study::Positive;
+using study::Vector3;
 namespace hw = systems::hardware;
 
 constexpr const char* kEmulatorYaml = R"(scene: garage     # garage (physics::MakeGarage, default options) | none (no LiDAR)
@@ -99,9 +99,9 @@ wind:
     convection_speed_m_s: 2.0
 )";
 
-const examples::StudySpec& Spec() {
+const study::StudySpec& Spec() {
   static const std::string yaml = std::string(physics::DefaultSpinnerYaml()) + kEmulatorYaml;
-  static const examples::StudySpec spec{
+  static const study::StudySpec spec{
       "fcu-emulator",
       "The simulated SPINNER (plant, FCU IMU, ESC telemetry, Mid-360 and its IMU in a scene) behind the "
       "wire protocols of the real drone: MAVLink 2 over UDP as the Kakute H7, Livox SDK2 over UDP as the "
@@ -118,17 +118,17 @@ struct EmulatorConfig {
   int mav_port = 0, point_port = 56300, imu_port = 56400;
 };
 
-double NonNegative(const Config& c, const std::string& key) {
+double NonNegative(const study::Config& c, const std::string& key) {
   const double v = c.GetDouble(key);
   if (!(v >= 0.0)) c.ThrowInvalid(key, "must be >= 0");
   return v;
 }
-int Port(const Config& c, const std::string& key, int min) {
+int Port(const study::Config& c, const std::string& key, int min) {
   const int v = c.GetInt(key);
   if (v < min || v > 65535) c.ThrowInvalid(key, "must be a UDP port in " + std::to_string(min) + "..65535");
   return v;
 }
-std::string Address(const Config& c, const std::string& key) {
+std::string Address(const study::Config& c, const std::string& key) {
   const std::string a = c.GetString(key);
   unsigned char buffer[sizeof(in6_addr)];
   if (inet_pton(AF_INET, a.c_str(), buffer) != 1 && inet_pton(AF_INET6, a.c_str(), buffer) != 1) {
@@ -136,27 +136,27 @@ std::string Address(const Config& c, const std::string& key) {
   }
   return a;
 }
-EmulatorConfig ReadConfig(const Config& c) {
+EmulatorConfig ReadConfig(const study::Config& c) {
   EmulatorConfig e;
   const std::string scene = c.GetString("scene");
   if (scene != "garage" && scene != "none") c.ThrowInvalid("scene", "must be garage or none, got '" + scene + "'");
   e.garage = scene == "garage";
-  e.run.start = Vector3(c, "start_position_m");
+  e.run.start = study::Vector3(c, "start_position_m");
   e.lidar_threads = c.GetInt("lidar_threads");
   if (e.lidar_threads < 1 || e.lidar_threads > 64) c.ThrowInvalid("lidar_threads", "must be in 1..64");
   if (!(e.run.start.z() > 0.3)) c.ThrowInvalid("start_position_m", "the height must be above 0.3 m");
   e.run.realtime = c.GetBool("realtime");
   e.run.lockstep = c.GetBool("lockstep");
-  e.run.lockstep_rate_hz = Positive(c, "lockstep_rate_hz");
+  e.run.lockstep_rate_hz = study::Positive(c, "lockstep_rate_hz");
   e.run.duration_s = NonNegative(c, "duration_s");
   e.run.stop_after_silence_s = NonNegative(c, "stop_after_silence_s");
   e.run.arm_timeout_s = NonNegative(c, "arm_timeout_s");
-  e.run.failsafe_timeout_s = Positive(c, "failsafe_timeout_s");
+  e.run.failsafe_timeout_s = study::Positive(c, "failsafe_timeout_s");
   e.integrator = c.GetString("integrator");
   if (e.integrator != "rk4" && e.integrator != "euler") {
     c.ThrowInvalid("integrator", "must be a fixed-step method (rk4 or euler), got '" + e.integrator + "'");
   }
-  e.run.step_s = Positive(c, "step_s");
+  e.run.step_s = study::Positive(c, "step_s");
   if (e.run.step_s > 0.01) c.ThrowInvalid("step_s", "must be at most 0.01 s");
   // A lockstep period of n >= 2 integrator steps: the commands act one step into it.
   const double steps = 1.0 / (e.run.lockstep_rate_hz * e.run.step_s);
@@ -166,7 +166,7 @@ EmulatorConfig ReadConfig(const Config& c) {
   if (e.run.stop_after_silence_s > 0.0 && e.run.stop_after_silence_s <= e.run.failsafe_timeout_s) {
     c.ThrowInvalid("stop_after_silence_s", "must exceed failsafe_timeout_s (or be 0: never)");
   }
-  e.run.csv_rate_hz = Positive(c, "csv_rate_hz");
+  e.run.csv_rate_hz = study::Positive(c, "csv_rate_hz");
   e.run.silence_at_s = NonNegative(c, "silence.at_s");
   e.run.silence_s = NonNegative(c, "silence.duration_s");
   e.mav_address = Address(c, "mavlink.bind_address");
@@ -178,12 +178,12 @@ EmulatorConfig ReadConfig(const Config& c) {
   return e;
 }
 
-physics::WindFieldParams ReadWind(const Config& c) {
+physics::WindFieldParams ReadWind(const study::Config& c) {
   physics::WindFieldParams w;
-  w.constant_m_s = Vector3(c, "wind.constant_m_s");
+  w.constant_m_s = study::Vector3(c, "wind.constant_m_s");
   w.dryden.enabled = c.GetBool("wind.turbulence.enabled");
-  w.dryden.sigma_m_s = Vector3(c, "wind.turbulence.sigma_m_s");
-  w.dryden.length_scale_m = Vector3(c, "wind.turbulence.length_scale_m");
+  w.dryden.sigma_m_s = study::Vector3(c, "wind.turbulence.sigma_m_s");
+  w.dryden.length_scale_m = study::Vector3(c, "wind.turbulence.length_scale_m");
   w.dryden.convection_speed_m_s = c.GetDouble("wind.turbulence.convection_speed_m_s");
   try {
     physics::ValidateWindFieldParams(w);
@@ -279,8 +279,8 @@ std::unique_ptr<examples::EmulatorRig> BuildRig(const EmulatorConfig& e, const p
   return rig;
 }
 
-int Run(const examples::StudyOptions& options) {
-  const Config& config = options.config();
+int Run(const study::StudyOptions& options) {
+  const study::Config& config = options.config();
   const physics::SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const EmulatorConfig e = ReadConfig(config);
   const physics::WindFieldParams wind = ReadWind(config);
@@ -300,7 +300,7 @@ int Run(const examples::StudyOptions& options) {
       runner.RunClocked();
     }
   }
-  examples::Results results;
+  study::Results results;
   runner.Finish(&results, options.out_dir());
   results.Write(options.out_dir(), options.name(), options.seed());
   if (!options.quiet()) std::fprintf(stderr, "spinner-fcu-emulator: stopped (%s)\n", runner.reason().c_str());
@@ -311,5 +311,5 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace spinner
 
 int main(int argc, char** argv) {
-  return spinner::examples::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
+  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
 }

@@ -31,26 +31,26 @@
 #include <string>
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/realtime/fd_notifier.h"
-#include "diagrams/realtime/realtime_executor.h"
-#include "diagrams/spinner/flight_stack.h"
-#include "diagrams/spinner/hardware_vehicle.h"
-#include "diagrams/spinner/simulated_vehicle.h"
-#include "examples/support/csv_writer.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/realtime/fd_notifier.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/hardware_vehicle.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/study/csv_writer.h"
 #include "examples/support/flight_config.h"
-#include "examples/support/results.h"
-#include "examples/support/statistics.h"
-#include "examples/support/study_options.h"
-#include "systems/hardware/link_watchdog.h"
-#include "systems/planning/hover_trajectory.h"
-#include "systems/primitives/mux.h"
-#include "systems/primitives/vector_log.h"
+#include "spinner/study/results.h"
+#include "spinner/study/statistics.h"
+#include "spinner/study/study_options.h"
+#include "spinner/systems/hardware/link_watchdog.h"
+#include "spinner/systems/planning/hover_trajectory.h"
+#include "spinner/systems/primitives/mux.h"
+#include "spinner/systems/primitives/vector_log.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
+using study::Config;
 
 constexpr const char* kFlyYaml = R"(fcu:                                     # the flight controller's MAVLink socket
   bind_address: 127.0.0.1
@@ -77,8 +77,8 @@ flight:
 )";
 
 // The hardware flies on its own estimate (the LIO), and a solve may take one NMPC period.
-const examples::StudySpec& Spec() {
-  static const examples::StudySpec spec{
+const study::StudySpec& Spec() {
+  static const study::StudySpec spec{
       "fly",
       "The hardware application: the flight stack (NMPC + INDI on the LIO) on the RealtimeExecutor, "
       "talking MAVLink to the flight controller and Livox SDK2 to the Mid-360 at the configured "
@@ -88,7 +88,7 @@ const examples::StudySpec& Spec() {
   return spec;
 }
 
-int Port(const Config& c, const std::string& key, bool allow_zero) {
+int Port(const study::Config& c, const std::string& key, bool allow_zero) {
   const double v = c.GetDouble(key);
   if (!(v >= (allow_zero ? 0 : 1) && v <= 65535 && v == std::floor(v))) {
     c.ThrowInvalid(key, allow_zero ? "must be a port in 0..65535" : "must be a port in 1..65535");
@@ -96,7 +96,7 @@ int Port(const Config& c, const std::string& key, bool allow_zero) {
   return static_cast<int>(v);
 }
 
-std::optional<systems::hardware::MavlinkSecretKey> SigningKey(const Config& c) {
+std::optional<systems::hardware::MavlinkSecretKey> SigningKey(const study::Config& c) {
   const std::string hex = c.GetString("fcu.signing_key_hex");
   if (hex.empty()) return std::nullopt;
   if (hex.size() != 64) c.ThrowInvalid("fcu.signing_key_hex", "must be 64 hex digits (a 32-byte key) or empty");
@@ -111,8 +111,8 @@ std::optional<systems::hardware::MavlinkSecretKey> SigningKey(const Config& c) {
   return key;
 }
 
-int Run(const examples::StudyOptions& options) {
-  const Config& c = options.config();
+int Run(const study::StudyOptions& options) {
+  const study::Config& c = options.config();
   const physics::SpinnerParams vehicle = physics::LoadSpinnerParams(c.Sub("spinner"));
   diagrams::FlightStackParams stack_params = examples::LoadFlightStackParams(c, vehicle);
   if (stack_params.estimator != diagrams::FlightStackParams::Estimator::kLio) {
@@ -256,7 +256,7 @@ int Run(const examples::StudyOptions& options) {
   // --- results ------------------------------------------------------------------------------
   const systems::Context& root = executor.get_context();
   const systems::VectorLogRecord& rec = log->GetLog(diagram->GetSubsystemContext(*log, root));
-  examples::Results results;
+  study::Results results;
   results.Set("stop_reason", systems::to_string(reason));
   results.Set("link_lost.detected", loss.detected);
   results.Set("link_lost.time_s", loss.time_s);
@@ -265,7 +265,7 @@ int Run(const examples::StudyOptions& options) {
   std::vector<double> err, lio_ms;
   double last_frames = 0;
   {
-    examples::CsvWriter csv(options.out_dir() / "fly.csv",
+    study::CsvWriter csv(options.out_dir() / "fly.csv",
                             {"t", "est_x_m", "est_y_m", "est_z_m", "rpm_cmd_0", "rpm_cmd_1", "rpm_cmd_2",
                              "link_age_s", "link_frames", "lio_frames", "lio_matched", "lio_ms", "hover_error_m"});
     for (int k = 0; k < rec.num_samples(); ++k) {
@@ -287,8 +287,8 @@ int Run(const examples::StudyOptions& options) {
   const systems::estimators::LioFilter& filter = stack.lio->filter(diagram->GetSubsystemContext(*stack.lio, root));
   results.Set("lio.frames", static_cast<double>(filter.frames_processed()));
   results.Set("lio.frames_skipped", static_cast<double>(filter.frames_skipped()));
-  results.Set("lio.ms_median", examples::Percentile(lio_ms, 0.5));
-  results.Set("lio.ms_p99", examples::Percentile(lio_ms, 0.99));
+  results.Set("lio.ms_median", study::Percentile(lio_ms, 0.5));
+  results.Set("lio.ms_p99", study::Percentile(lio_ms, 0.99));
   results.Set("lio.map_points", static_cast<double>(filter.map().size()));
   const Eigen::VectorXd& nmpc = stack.nmpc->get_stats_output_port().Eval(diagram->GetSubsystemContext(*stack.nmpc, root));
   results.Set("nmpc.solves", nmpc[systems::NmpcStats::kSolves]);
@@ -309,7 +309,7 @@ int Run(const examples::StudyOptions& options) {
   results.Set("wire.mavlink_lost", static_cast<double>(v.link->lost()));
   results.Set("wire.command_send_failures", static_cast<double>(v.motors->send_failures()));
   results.Set("wall_s", wall_s);
-  examples::FigureSpec fig;
+  study::FigureSpec fig;
   fig.file = "hover_error.png";
   fig.csv = "fly.csv";
   fig.y = {"hover_error_m"};
@@ -330,5 +330,5 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace spinner
 
 int main(int argc, char** argv) {
-  return spinner::examples::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
+  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
 }

@@ -44,25 +44,25 @@
 
 #include <nlohmann/json.hpp>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "examples/support/config_values.h"
-#include "examples/support/csv_writer.h"
-#include "examples/support/progress_bar.h"
-#include "examples/support/results.h"
-#include "examples/support/study_options.h"
-#include "physics/scene.h"
-#include "physics/scene_generators.h"
-#include "systems/sensors/fov_metrics.h"
-#include "systems/sensors/lidar.h"
-#include "systems/sensors/prescribed_spin.h"
-#include "systems/sensors/sphere_grid.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/study/config_values.h"
+#include "spinner/study/csv_writer.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/results.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/scene.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/systems/sensors/fov_metrics.h"
+#include "spinner/systems/sensors/lidar.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
+#include "spinner/systems/sensors/sphere_grid.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
+using study::Config;
+using study::Positive;
 using systems::DiagramBuilder;
 using systems::Lidar;
 using systems::LidarParams;
@@ -74,7 +74,7 @@ using systems::Simulator;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 
-const examples::StudySpec kSpec{
+const study::StudySpec kSpec{
     "fov",
     "The field of view of the tilted Mid-360, static and spinning: sphere coverage, vertical FoV per "
     "direction, elevation envelope, duty cycle per elevation, and the surface of a parking garage seen "
@@ -150,7 +150,7 @@ void RunLidar(const physics::Scene& scene, const LidarParams& lp, const Prescrib
   Simulator sim(*diagram);
   const systems::Context& lc = diagram->GetSubsystemContext(*lidar, sim.get_context());
   const int frames = static_cast<int>(std::lround(duration / lidar->frame_period_s()));
-  examples::ProgressBar bar(label, duration, progress);
+  study::ProgressBar bar(label, duration, progress);
   for (int k = 1; k <= frames; ++k) {
     sim.AdvanceTo(k * lidar->frame_period_s());
     sim.AdvancePendingEvents();
@@ -278,11 +278,11 @@ std::string Key(double t) {
   return os.str();
 }
 
-int Run(const examples::StudyOptions& options) {
+int Run(const study::StudyOptions& options) {
   const Config& c = options.config();
   const auto wall0 = std::chrono::steady_clock::now();
   const bool progress = !options.quiet();
-  examples::Results results;
+  study::Results results;
   const double tilt = c.GetDouble("lidar.tilt_deg");
   if (!(std::abs(tilt) < 60.0)) c.ThrowInvalid("lidar.tilt_deg", "must be within +/-60 deg");
 
@@ -331,7 +331,7 @@ int Run(const examples::StudyOptions& options) {
 
   std::vector<std::string> duty_columns;
   {
-    examples::CsvWriter csv(options.out_dir() / "coverage.csv", [&] {
+    study::CsvWriter csv(options.out_dir() / "coverage.csv", [&] {
       std::vector<std::string> cols{"t"};
       for (const SphereConfig& s : configs) cols.push_back(s.name);
       return cols;
@@ -359,7 +359,7 @@ int Run(const examples::StudyOptions& options) {
     for (const SphereConfig& s : configs) {
       if (s.rate > 0) cols.push_back(s.name + "_worst_azimuth");
     }
-    examples::CsvWriter duty(options.out_dir() / "duty_cycle.csv", cols);
+    study::CsvWriter duty(options.out_dir() / "duty_cycle.csv", cols);
     for (int e = -90; e <= 90; ++e) {
       const size_t k = static_cast<size_t>(e + 90);
       std::vector<double> row{static_cast<double>(e)};
@@ -381,7 +381,7 @@ int Run(const examples::StudyOptions& options) {
     duty_columns.resize(duty_columns.size() - rates.size());  // the figure leaves out the spinning worst (= mean)
     cols.assign(1, "azimuth_deg");
     for (const SphereConfig& s : configs) cols.push_back(s.name);
-    examples::CsvWriter vfov(options.out_dir() / "vertical_fov_by_azimuth.csv", cols);
+    study::CsvWriter vfov(options.out_dir() / "vertical_fov_by_azimuth.csv", cols);
     const double bin = 360.0 / static_cast<double>(sr[0].extent_by_azimuth.size());
     for (size_t b = 0; b < sr[0].extent_by_azimuth.size(); ++b) {
       std::vector<double> row{(static_cast<double>(b) + 0.5) * bin};
@@ -409,7 +409,7 @@ int Run(const examples::StudyOptions& options) {
   results.Set("garage.points_static", static_cast<std::int64_t>(still.points));
   {
     // Top view: each point a 4 cm dash (rows of nan separate them), one column per configuration.
-    examples::CsvWriter top(options.out_dir() / "garage_top.csv", {"x_m", "static_y_m", "spinning_y_m"});
+    study::CsvWriter top(options.out_dir() / "garage_top.csv", {"x_m", "static_y_m", "spinning_y_m"});
     const double nan = std::numeric_limits<double>::quiet_NaN();
     for (const auto& [points, column] : {std::make_pair(&still.top, 0), std::make_pair(&spinning.top, 1)}) {
       for (const Eigen::Vector2f& p : *points) {
@@ -425,14 +425,14 @@ int Run(const examples::StudyOptions& options) {
 
   std::vector<std::string> names;
   for (const SphereConfig& s : configs) names.push_back(s.name);
-  examples::FigureSpec cov;
+  study::FigureSpec cov;
   cov.file = "coverage.png";
   cov.csv = "coverage.csv";
   cov.y = names;
   cov.title = "Coverage of the sphere (" + std::to_string(grid.num_cells()) + " equal-area cells) against time";
   cov.ylabel = "fraction of the sphere observed";
   results.AddFigure(cov);
-  examples::FigureSpec duty;
+  study::FigureSpec duty;
   duty.file = "duty_cycle.png";
   duty.csv = "duty_cycle.csv";
   duty.x = "elevation_deg";
@@ -440,7 +440,7 @@ int Run(const examples::StudyOptions& options) {
   duty.title = "Duty cycle per elevation: fraction of a spin period in the field of view";
   duty.ylabel = "duty cycle";
   results.AddFigure(duty);
-  examples::FigureSpec vf;
+  study::FigureSpec vf;
   vf.file = "vertical_fov_by_azimuth.png";
   vf.csv = "vertical_fov_by_azimuth.csv";
   vf.x = "azimuth_deg";
@@ -449,7 +449,7 @@ int Run(const examples::StudyOptions& options) {
   vf.ylabel = "elevation extent [deg]";
   results.AddFigure(vf);
   for (const char* which : {"static", "spinning"}) {
-    examples::FigureSpec g;
+    study::FigureSpec g;
     g.file = std::string("garage_top_") + which + ".png";
     g.csv = "garage_top.csv";
     g.x = "x_m";
@@ -492,4 +492,4 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace
 }  // namespace spinner
 
-int main(int argc, char** argv) { return spinner::examples::RunStudy(argc, argv, spinner::kSpec, spinner::Run); }
+int main(int argc, char** argv) { return spinner::study::RunStudy(argc, argv, spinner::kSpec, spinner::Run); }

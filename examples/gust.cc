@@ -54,28 +54,28 @@
 #include <string>
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "diagrams/spinner/flight_stack.h"
-#include "diagrams/spinner/simulated_vehicle.h"
-#include "examples/support/config_values.h"
-#include "examples/support/csv_writer.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/study/config_values.h"
+#include "spinner/study/csv_writer.h"
 #include "examples/support/flight_config.h"
-#include "examples/support/progress_bar.h"
-#include "examples/support/results.h"
-#include "examples/support/statistics.h"
-#include "examples/support/study_options.h"
-#include "physics/spinner_plant.h"
-#include "physics/wind_field.h"
-#include "systems/planning/hover_trajectory.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/results.h"
+#include "spinner/study/statistics.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/physics/wind_field.h"
+#include "spinner/systems/planning/hover_trajectory.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
-using examples::Vector3;
+using study::Config;
+using study::Positive;
+using study::Vector3;
 using physics::SpinnerParams;
 using physics::SpinnerPlant;
 
@@ -105,8 +105,8 @@ constexpr const char* kStudyYaml = R"(study:
     recovery_time_s: 12.0
 )";
 
-const examples::StudySpec& Spec() {
-  static const examples::StudySpec spec{
+const study::StudySpec& Spec() {
+  static const study::StudySpec spec{
       "gust",
       "Anti-disturbance (paper Sec. V): SPINNER hovers 1.0 m high, 1.2 m in front of a fan whose "
       "jet is 4.8 m/s at the vehicle; the fan switches on after 5 s. Flown by the flight stack "
@@ -130,14 +130,14 @@ struct StudyConfig {
 
 // "<Type>: [parameter ]<field> ..." from a block's parameter check -> ConfigError on
 // prefix.<field> if that key exists; otherwise rethrows.
-StudyConfig ReadStudy(const Config& c) {
+StudyConfig ReadStudy(const study::Config& c) {
   StudyConfig s;
-  s.hover = Vector3(c, "study.hover_position_m");
+  s.hover = study::Vector3(c, "study.hover_position_m");
   if (!(s.hover.z() > 0.3)) c.ThrowInvalid("study.hover_position_m", "the height must be above 0.3 m");
-  s.fan_distance_m = Positive(c, "study.fan_distance_m");
-  s.gust_speed = Positive(c, "study.gust_speed_m_s");
+  s.fan_distance_m = study::Positive(c, "study.fan_distance_m");
+  s.gust_speed = study::Positive(c, "study.gust_speed_m_s");
   s.gust_on_s = c.GetDouble("study.gust_on_s");
-  s.duration_s = Positive(c, "study.duration_s");
+  s.duration_s = study::Positive(c, "study.duration_s");
   s.start_s = c.GetDouble("study.start_s");
   if (!(s.start_s >= 0.0) || !(s.start_s < s.duration_s / 10.0)) {
     c.ThrowInvalid("study.start_s", "must be >= 0 and below a tenth of study.duration_s");
@@ -149,13 +149,13 @@ StudyConfig ReadStudy(const Config& c) {
   if (!(s.rise_s >= 0.0) || !(s.rise_s < s.duration_s - s.gust_on_s)) {
     c.ThrowInvalid("study.rise_time_s", "must be >= 0 and end before study.duration_s");
   }
-  s.diameter_m = Positive(c, "study.fan_diameter_m");
-  s.threshold_m = Positive(c, "study.recovery_threshold_m");
+  s.diameter_m = study::Positive(c, "study.fan_diameter_m");
+  s.threshold_m = study::Positive(c, "study.recovery_threshold_m");
   s.hold_s = c.GetDouble("study.recovery_hold_s");
   if (!(s.hold_s >= 0.0) || !(s.hold_s < s.duration_s - s.gust_on_s)) {
     c.ThrowInvalid("study.recovery_hold_s", "must be >= 0 and shorter than the gust interval");
   }
-  s.sample_s = Positive(c, "study.sample_period_s");
+  s.sample_s = study::Positive(c, "study.sample_period_s");
   if (!(s.sample_s <= (s.duration_s - s.gust_on_s) / 10.0)) {
     c.ThrowInvalid("study.sample_period_s", "must be at most a tenth of the gust interval");
   }
@@ -166,20 +166,20 @@ StudyConfig ReadStudy(const Config& c) {
     for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
     c.ThrowInvalid("study.integrator", "unknown integrator (one of: " + list + ")");
   }
-  s.step_s = Positive(c, "study.step_s");
+  s.step_s = study::Positive(c, "study.step_s");
   if (!(s.step_s <= s.sample_s)) c.ThrowInvalid("study.step_s", "must be at most study.sample_period_s");
-  s.rtol = Positive(c, "study.rtol");
+  s.rtol = study::Positive(c, "study.rtol");
   s.dryden.enabled = c.GetBool("study.turbulence.enabled");
-  s.dryden.sigma_m_s = Vector3(c, "study.turbulence.sigma_m_s");
-  s.dryden.length_scale_m = Vector3(c, "study.turbulence.length_scale_m");
+  s.dryden.sigma_m_s = study::Vector3(c, "study.turbulence.sigma_m_s");
+  s.dryden.length_scale_m = study::Vector3(c, "study.turbulence.length_scale_m");
   s.dryden.convection_speed_m_s = c.GetDouble("study.turbulence.convection_speed_m_s");
-  s.paper_max = Positive(c, "study.paper.max_deviation_m");
-  s.paper_mean = Positive(c, "study.paper.mean_deviation_m");
-  s.paper_recovery = Positive(c, "study.paper.recovery_time_s");
+  s.paper_max = study::Positive(c, "study.paper.max_deviation_m");
+  s.paper_mean = study::Positive(c, "study.paper.mean_deviation_m");
+  s.paper_recovery = study::Positive(c, "study.paper.recovery_time_s");
   return s;
 }
 
-physics::WindFieldParams GustWind(const Config& c, const StudyConfig& s) {
+physics::WindFieldParams GustWind(const study::Config& c, const StudyConfig& s) {
   physics::WindFieldParams w;
   w.jet.enabled = true;
   w.jet.position_m = s.hover - s.fan_distance_m * Eigen::Vector3d::UnitX();
@@ -256,7 +256,7 @@ Flight Fly(const SpinnerParams& vehicle, const physics::WindFieldParams& wind,
 
   const systems::Context& nmpc_context = diagram->GetSubsystemContext(*stack.nmpc, root);
   const systems::OutputPort& stats_port = stack.nmpc->get_stats_output_port();
-  examples::ProgressBar bar(label, s.duration_s, progress);
+  study::ProgressBar bar(label, s.duration_s, progress);
   double last_solves = 0;
   f.solve_ms.reserve(static_cast<size_t>(s.duration_s * stack_params.nmpc.rate_hz) + 8);
   sim.set_monitor([&](const systems::Context& c) {
@@ -359,8 +359,8 @@ Metrics Evaluate(const Flight& f, const StudyConfig& s) {
 
 // --- The study ------------------------------------------------------------------------------
 
-int Run(const examples::StudyOptions& options) {
-  const Config& config = options.config();
+int Run(const study::StudyOptions& options) {
+  const study::Config& config = options.config();
   const SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const StudyConfig s = ReadStudy(config);
   const physics::WindFieldParams gust = GustWind(config, s);
@@ -383,7 +383,7 @@ int Run(const examples::StudyOptions& options) {
   solve_ms.insert(solve_ms.end(), still.solve_ms.begin(), still.solve_ms.end());
 
   // --- results.json -------------------------------------------------------------------------
-  examples::Results results;
+  study::Results results;
   results.Set("max_deviation_m", g.max_m);
   results.Set("estimator", lio ? "lio" : "state_sensor");
   results.Set("mean_deviation_m", g.mean_m);
@@ -401,7 +401,7 @@ int Run(const examples::StudyOptions& options) {
   results.Set("still_air.recovery_time_s", c.recovery_s);
   results.Set("still_air.nmpc_failures", static_cast<long long>(still.failures));
   results.Set("nmpc_failures", static_cast<long long>(gusted.failures + still.failures));
-  examples::SetSolveTimeStats(&results, "nmpc", solve_ms, 1e3 / stack.nmpc.rate_hz);
+  study::SetSolveTimeStats(&results, "nmpc", solve_ms, 1e3 / stack.nmpc.rate_hz);
   results.Set("mean_yaw_rate_rad_s", g.mean_yaw_rate);
   results.Set("goals.max_deviation_below_paper", g.max_m < s.paper_max);
   results.Set("goals.mean_deviation_below_paper", g.mean_m < s.paper_mean);
@@ -435,7 +435,7 @@ int Run(const examples::StudyOptions& options) {
 
   // --- CSV and figures --------------------------------------------------------------------------
   {
-    examples::CsvWriter csv(
+    study::CsvWriter csv(
         options.out_dir() / "gust.csv",
         {"t", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "tilt_rad", "yaw_rate_rad_s",
          "deviation_m", "wind_speed_m_s", "still_x_m", "still_y_m", "still_z_m", "still_roll_rad",
@@ -455,14 +455,14 @@ int Run(const examples::StudyOptions& options) {
   // Every NMPC update of each flight (the time is the first step after it).
   for (const auto& [flight, name] : {std::pair<const Flight*, const char*>{&gusted, "nmpc_gust.csv"},
                                      std::pair<const Flight*, const char*>{&still, "nmpc_still_air.csv"}}) {
-    examples::CsvWriter csv(options.out_dir() / name,
+    study::CsvWriter csv(options.out_dir() / name,
                             {"t", "status", "iterations", "solve_ms", "failures", "cost"});
     for (const auto& row : flight->solves_log) csv.AddRow(row.data(), row.size());
     csv.Close();
   }
   auto figure = [&](const std::string& file, std::vector<std::string> y, const std::string& title,
                     const std::string& ylabel) {
-    examples::FigureSpec fig;
+    study::FigureSpec fig;
     fig.file = file;
     fig.csv = "gust.csv";
     fig.y = std::move(y);
@@ -490,8 +490,8 @@ int Run(const examples::StudyOptions& options) {
                 g.recovered ? "" : " (not recovered)", s.paper_recovery);
     std::printf("  still air: max %.3f m, mean %.3f m; NMPC failures %.0f; solve median %.2f ms, "
                 "p99 %.2f ms; yaw rate %.2f rad/s\n",
-                c.max_m, c.mean_m, gusted.failures + still.failures, examples::Percentile(solve_ms, 0.5),
-                examples::Percentile(solve_ms, 0.99), g.mean_yaw_rate);
+                c.max_m, c.mean_m, gusted.failures + still.failures, study::Percentile(solve_ms, 0.5),
+                study::Percentile(solve_ms, 0.99), g.mean_yaw_rate);
   }
   return 0;
 }
@@ -500,5 +500,5 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace spinner
 
 int main(int argc, char** argv) {
-  return spinner::examples::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
+  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
 }

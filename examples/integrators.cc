@@ -34,21 +34,21 @@
 #include <utility>
 #include <vector>
 
-#include "diagrams/simulator/integrator_factory.h"
-#include "examples/support/config_values.h"
-#include "examples/support/csv_writer.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/study/config_values.h"
+#include "spinner/study/csv_writer.h"
 #include "examples/support/integration_problem.h"
-#include "examples/support/progress_bar.h"
-#include "examples/support/results.h"
-#include "examples/support/study_options.h"
-#include "physics/simbody_native_run.h"
-#include "physics/spinner_params.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/results.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/simbody_native_run.h"
+#include "spinner/physics/spinner_params.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
+using study::Config;
+using study::Positive;
 using examples::IntegrationProblem;
 using examples::RunMeasurement;
 
@@ -114,8 +114,8 @@ problems:
     settle_s: 0.0         # > 0: first fly this long (rtol 1e-12) from the trim, then t = 0
 )";
 
-const examples::StudySpec& Spec() {
-  static const examples::StudySpec spec{
+const study::StudySpec& Spec() {
+  static const study::StudySpec spec{
       "integrators",
       "Integrator accuracy study: error, right-hand-side evaluations, steps and wall time of "
       "every integrator at every tolerance, on a harmonic oscillator (closed form), a "
@@ -129,14 +129,14 @@ const examples::StudySpec& Spec() {
 bool IsSundials(const std::string& m) { return m.rfind("cvode-", 0) == 0 || m.rfind("arkode-", 0) == 0; }
 bool IsFixedStep(const std::string& m) { return m == "rk4" || m == "euler"; }
 
-Eigen::Vector3d Vec3(const Config& c, const std::string& key) {
+Eigen::Vector3d Vec3(const study::Config& c, const std::string& key) {
   const std::vector<double> v = c.GetDoubles(key);
   if (v.size() != 3) c.ThrowInvalid(key, "needs 3 values");
   return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
 // The enabled keys of a map of booleans, each checked against `known`.
-std::vector<std::string> Enabled(const Config& c, const std::string& map,
+std::vector<std::string> Enabled(const study::Config& c, const std::string& map,
                                  const std::vector<std::string>& known) {
   std::vector<std::string> names;
   for (const std::string& name : c.Sub(map).Keys()) {
@@ -148,16 +148,16 @@ std::vector<std::string> Enabled(const Config& c, const std::string& map,
   return names;
 }
 
-std::vector<std::unique_ptr<IntegrationProblem>> Problems(const Config& c, bool short_run) {
+std::vector<std::unique_ptr<IntegrationProblem>> Problems(const study::Config& c, bool short_run) {
   std::vector<std::unique_ptr<IntegrationProblem>> problems;
   auto duration = [&](const std::string& p) {
-    return short_run ? Positive(c, "short.duration_s") : Positive(c, "problems." + p + ".duration_s");
+    return short_run ? study::Positive(c, "short.duration_s") : study::Positive(c, "problems." + p + ".duration_s");
   };
   if (c.GetBool("problems.oscillator.enabled")) {
-    const Config o = c.Sub("problems.oscillator");
+    const study::Config o = c.Sub("problems.oscillator");
     examples::OscillatorParams p;
-    p.mass_kg = Positive(o, "mass_kg");
-    p.stiffness_n_m = Positive(o, "stiffness_n_m");
+    p.mass_kg = study::Positive(o, "mass_kg");
+    p.stiffness_n_m = study::Positive(o, "stiffness_n_m");
     p.damping_n_s_m = o.GetDouble("damping_n_s_m");
     if (p.damping_n_s_m < 0.0) o.ThrowInvalid("damping_n_s_m", "must be >= 0");
     p.x0_m = o.GetDouble("x0_m");
@@ -166,9 +166,9 @@ std::vector<std::unique_ptr<IntegrationProblem>> Problems(const Config& c, bool 
     problems.push_back(examples::MakeOscillatorProblem(p));
   }
   if (c.GetBool("problems.rigid_body.enabled")) {
-    const Config b = c.Sub("problems.rigid_body");
+    const study::Config b = c.Sub("problems.rigid_body");
     examples::RigidBodyParams p;
-    p.mass_kg = Positive(b, "mass_kg");
+    p.mass_kg = study::Positive(b, "mass_kg");
     p.inertia_kg_m2 = Vec3(b, "inertia_kg_m2");
     if (!(p.inertia_kg_m2.minCoeff() > 0.0)) b.ThrowInvalid("inertia_kg_m2", "must be positive");
     p.w0_body_rad_s = Vec3(b, "w0_body_rad_s");
@@ -180,24 +180,24 @@ std::vector<std::unique_ptr<IntegrationProblem>> Problems(const Config& c, bool 
     problems.push_back(examples::MakeRigidBodyProblem(p));
   }
   if (c.GetBool("problems.spinner_hover.enabled")) {
-    const Config h = c.Sub("problems.spinner_hover");
+    const study::Config h = c.Sub("problems.spinner_hover");
     examples::SpinnerHoverParams p;
     p.vehicle = physics::LoadSpinnerParams(c.Sub("spinner"));
-    p.altitude_m = Positive(h, "altitude_m");
+    p.altitude_m = study::Positive(h, "altitude_m");
     p.steady_spin = h.GetBool("steady_spin");
     p.yaw_rate_rad_s = h.GetDouble("yaw_rate_rad_s");
     if (!p.steady_spin && p.yaw_rate_rad_s == 0.0) h.ThrowInvalid("yaw_rate_rad_s", "must be non-zero");
     p.settle_s = h.GetDouble("settle_s");
     if (p.settle_s < 0.0) h.ThrowInvalid("settle_s", "must be >= 0");
-    p.duration_s = short_run ? Positive(c, "short.spinner_hover_duration_s")
-                             : Positive(h, "duration_s");
+    p.duration_s = short_run ? study::Positive(c, "short.spinner_hover_duration_s")
+                             : study::Positive(h, "duration_s");
     problems.push_back(examples::MakeSpinnerHoverProblem(p));
   }
   return problems;
 }
 
-examples::Results Row(const RunMeasurement& r) {
-  examples::Results row;
+study::Results Row(const RunMeasurement& r) {
+  study::Results row;
   row.Set("tol", r.tol);
   row.Set("error", r.error);
   row.Set("rhs_evals", r.rhs_evals);
@@ -213,8 +213,8 @@ examples::Results Row(const RunMeasurement& r) {
   return row;
 }
 
-int Run(const examples::StudyOptions& options) {
-  const Config& config = options.config();
+int Run(const study::StudyOptions& options) {
+  const study::Config& config = options.config();
   const auto study_start = std::chrono::steady_clock::now();
   const bool short_run = config.GetBool("study.short");
   const std::string mode = short_run ? "short" : "study";
@@ -229,8 +229,8 @@ int Run(const examples::StudyOptions& options) {
   timing.min_total_s = short_run ? 0.0 : config.GetDouble("study.min_timing_s");
   if (timing.min_total_s < 0.0) config.ThrowInvalid("study.min_timing_s", "must be >= 0");
   const int repeats = timing.repeats;
-  const double floor = Positive(config, "study.roundoff_floor");
-  const double budget_s = Positive(config, "study.max_run_wall_s");
+  const double floor = study::Positive(config, "study.roundoff_floor");
+  const double budget_s = study::Positive(config, "study.max_run_wall_s");
   const std::vector<std::string> methods =
       Enabled(config, "integrators", systems::IntegratorNames());
   const std::vector<std::string> natives = Enabled(
@@ -238,25 +238,25 @@ int Run(const examples::StudyOptions& options) {
   examples::ReferenceOptions ref_options;
   ref_options.integrator = config.GetString("reference.integrator");
   ref_options.check_integrator = config.GetString("reference.check_integrator");
-  ref_options.rtol = Positive(config, "reference.rtol");
+  ref_options.rtol = study::Positive(config, "reference.rtol");
   if (!IsSundials(ref_options.integrator)) {
     config.ThrowInvalid("reference.integrator", "must be a SUNDIALS integrator");
   }
   if (!ref_options.check_integrator.empty() && !IsSundials(ref_options.check_integrator)) {
     config.ThrowInvalid("reference.check_integrator", "must be a SUNDIALS integrator or empty");
   }
-  const double cal_per_s = Positive(config, "fixed_step.calibration_steps_per_s");
-  const double max_per_s = Positive(config, "fixed_step.max_steps_per_s");
+  const double cal_per_s = study::Positive(config, "fixed_step.calibration_steps_per_s");
+  const double max_per_s = study::Positive(config, "fixed_step.max_steps_per_s");
   const auto problems = Problems(config, short_run);
 
-  examples::Results results;
+  study::Results results;
   results.Set("short", short_run);
   results.Set("tolerances", tolerances);
   results.Set("repeats", repeats);
   results.Set("min_timing_s", timing.min_total_s);
   const double total_runs = static_cast<double>(problems.size() * (methods.size() + natives.size()) *
                                                 tolerances.size());
-  examples::ProgressBar bar("integrators (runs)", total_runs, !options.quiet());
+  study::ProgressBar bar("integrators (runs)", total_runs, !options.quiet());
   double runs_done = 0.0;
 
   for (const auto& problem : problems) {
@@ -273,7 +273,7 @@ int Run(const examples::StudyOptions& options) {
       if (!IsSundials(m) && !IsFixedStep(m)) simbody.push_back(r);
     };
     auto failed = [&](const std::string& m, double tol, const std::exception& e) {
-      examples::Results f;
+      study::Results f;
       f.Set("method", m);
       f.Set("tol", tol);
       f.Set("message", e.what());
@@ -287,7 +287,7 @@ int Run(const examples::StudyOptions& options) {
       for (double tol : tolerances) {
         const double growth = before_last > 0.0 ? std::max(1.0, last / before_last) : 1.0;
         if (last * growth > budget_s) {
-          examples::Results skip;
+          study::Results skip;
           skip.Set("method", m);
           skip.Set("tol", tol);
           skip.Set("predicted_wall_s", last * growth);
@@ -328,10 +328,10 @@ int Run(const examples::StudyOptions& options) {
 
     // --- Rows, CSV and figures. ----------------------------------------------------------
     results.Set(key + ".methods", measured);
-    examples::CsvWriter csv(options.out_dir() / (problem->name() + ".csv"),
+    study::CsvWriter csv(options.out_dir() / (problem->name() + ".csv"),
                             {"method_id", "tol", "step_s", "error", "rhs_evals", "steps", "wall_s",
                              "error_test_failures", "projections", "norm_drift"});
-    examples::Results work, wall;
+    study::Results work, wall;
     for (size_t id = 0; id < measured.size(); ++id) {
       const std::string& m = measured[id];
       for (const RunMeasurement& r : rows[m]) {
@@ -340,9 +340,9 @@ int Run(const examples::StudyOptions& options) {
                     static_cast<double>(r.steps), r.wall_s, static_cast<double>(r.error_test_failures),
                     static_cast<double>(r.projections), r.norm_drift});
       }
-      using Axis = std::pair<examples::Results*, const char*>;
+      using Axis = std::pair<study::Results*, const char*>;
       for (const auto& [fig, x] : {Axis{&work, "rhs_evals"}, Axis{&wall, "wall_s"}}) {
-        examples::Results series;
+        study::Results series;
         series.Set("csv", problem->name() + ".csv");
         series.Set("x", x);
         series.Set("y", "error");
@@ -358,7 +358,7 @@ int Run(const examples::StudyOptions& options) {
     wall.Set("file", problem->name() + "_wall.png");
     wall.Set("title", "Error against wall time: " + problem->name());
     wall.Set("xlabel", "wall time [s] (best of >= " + std::to_string(repeats) + " runs)");
-    for (examples::Results* fig : {&work, &wall}) {
+    for (study::Results* fig : {&work, &wall}) {
       fig->Set("ylabel", "final-state error");
       fig->Set("logx", true);
       fig->Set("logy", true);
@@ -375,7 +375,7 @@ int Run(const examples::StudyOptions& options) {
     }
     if (has_native && !simbody.empty()) {
       for (const examples::RatioEntry& e : examples::BestRatioVsSimbody(sundials, simbody)) {
-        examples::Results entry;
+        study::Results entry;
         entry.Set("tol", e.tol);
         if (e.reached) entry.Set("ratio", e.ratio);
         if (e.reached) entry.Set("spinner_method", e.spinner_method);
@@ -446,5 +446,5 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace spinner
 
 int main(int argc, char** argv) {
-  return spinner::examples::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
+  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
 }

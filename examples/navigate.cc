@@ -41,30 +41,30 @@
 #include <string>
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "diagrams/spinner/flight_stack.h"
-#include "diagrams/spinner/simulated_vehicle.h"
-#include "examples/support/config_values.h"
-#include "examples/support/csv_writer.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/study/config_values.h"
+#include "spinner/study/csv_writer.h"
 #include "examples/support/flight_config.h"
 #include "examples/support/forest_route.h"
-#include "examples/support/progress_bar.h"
-#include "examples/support/results.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/results.h"
 #include "examples/support/scene_clearance.h"
-#include "examples/support/statistics.h"
-#include "examples/support/study_options.h"
-#include "physics/scene_generators.h"
-#include "physics/spinner_plant.h"
-#include "systems/planning/minco_trajectory.h"
+#include "spinner/study/statistics.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/planning/minco_trajectory.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
-using examples::Vector3;
+using study::Config;
+using study::Positive;
+using study::Vector3;
 using physics::SpinnerParams;
 
 constexpr const char* kStudyYaml = R"(scene: garage                            # garage | forest
@@ -103,8 +103,8 @@ forest_wind:
 )";
 
 // Missions fly on the LIO by default (--set estimator=state_sensor flies them on the state feed).
-const examples::StudySpec& Spec() {
-  static const examples::StudySpec spec{
+const study::StudySpec& Spec() {
+  static const study::StudySpec spec{
       "navigate",
       "Autonomous waypoint missions (paper Sec. IV-C/D): a MINCO trajectory through sparse "
       "waypoints in a parking garage (63 m) or a windy forest (~50 m), flown by NMPC + INDI on "
@@ -128,13 +128,13 @@ struct MissionConfig {
   physics::WindFieldParams forest_wind;
 };
 
-Eigen::Vector2d Vector2(const Config& c, const std::string& key) {
+Eigen::Vector2d Vector2(const study::Config& c, const std::string& key) {
   const auto v = c.GetDoubles(key);
   if (v.size() != 2) c.ThrowInvalid(key, "needs two numbers");
   return Eigen::Vector2d(v[0], v[1]);
 }
 
-MissionConfig ReadMission(const Config& c) {
+MissionConfig ReadMission(const study::Config& c) {
   MissionConfig m;
   m.scene = c.GetString("scene");
   if (m.scene != "garage" && m.scene != "forest") c.ThrowInvalid("scene", "must be garage or forest");
@@ -145,19 +145,19 @@ MissionConfig ReadMission(const Config& c) {
   m.garage_waypoints = Eigen::Map<const Eigen::Matrix3Xd>(w.data(), 3, static_cast<Eigen::Index>(w.size() / 3));
   m.forest_start = Vector2(c, "mission.forest_start_xy_m");
   m.forest_goal = Vector2(c, "mission.forest_goal_xy_m");
-  m.forest_altitude = Positive(c, "mission.forest_altitude_m");
-  m.forest_clearance = Positive(c, "mission.forest_clearance_m");
+  m.forest_altitude = study::Positive(c, "mission.forest_altitude_m");
+  m.forest_clearance = study::Positive(c, "mission.forest_clearance_m");
   m.order = c.GetInt("mission.minco_order");
   if (m.order != 3 && m.order != 4) c.ThrowInvalid("mission.minco_order", "must be 3 (jerk) or 4 (snap)");
-  m.v_max = Positive(c, "mission.max_velocity_m_s");
-  m.a_max = Positive(c, "mission.max_acceleration_m_s2");
-  m.hover_before = Positive(c, "mission.hover_before_s");
-  m.hover_after = Positive(c, "mission.hover_after_s");
-  m.tolerance = Positive(c, "mission.waypoint_tolerance_m");
+  m.v_max = study::Positive(c, "mission.max_velocity_m_s");
+  m.a_max = study::Positive(c, "mission.max_acceleration_m_s2");
+  m.hover_before = study::Positive(c, "mission.hover_before_s");
+  m.hover_after = study::Positive(c, "mission.hover_after_s");
+  m.tolerance = study::Positive(c, "mission.waypoint_tolerance_m");
   m.max_time = c.GetDouble("mission.max_time_s");
   if (!(m.max_time >= 0.0)) c.ThrowInvalid("mission.max_time_s", "must be >= 0");
-  m.sample_s = Positive(c, "mission.sample_period_s");
-  m.step_s = Positive(c, "mission.step_s");
+  m.sample_s = study::Positive(c, "mission.sample_period_s");
+  m.step_s = study::Positive(c, "mission.step_s");
   if (!(m.step_s <= m.sample_s)) c.ThrowInvalid("mission.step_s", "must be at most mission.sample_period_s");
   m.integrator = c.GetString("mission.integrator");
   const auto& names = systems::IntegratorNames();
@@ -169,13 +169,13 @@ MissionConfig ReadMission(const Config& c) {
   for (double mm : m.plates_mm) {
     if (!(mm > 0.0)) c.ThrowInvalid("mission.spin_rate_plates_mm", "widths must be positive");
   }
-  m.paper_path = Positive(c, "mission.paper.garage_path_m");
-  m.paper_duration = Positive(c, "mission.paper.garage_duration_s");
-  m.forest_wind.constant_m_s = Vector3(c, "forest_wind.constant_m_s");
+  m.paper_path = study::Positive(c, "mission.paper.garage_path_m");
+  m.paper_duration = study::Positive(c, "mission.paper.garage_duration_s");
+  m.forest_wind.constant_m_s = study::Vector3(c, "forest_wind.constant_m_s");
   m.forest_wind.dryden.enabled = true;
-  m.forest_wind.dryden.sigma_m_s = Vector3(c, "forest_wind.sigma_m_s");
-  m.forest_wind.dryden.length_scale_m = Vector3(c, "forest_wind.length_scale_m");
-  m.forest_wind.dryden.convection_speed_m_s = Positive(c, "forest_wind.convection_speed_m_s");
+  m.forest_wind.dryden.sigma_m_s = study::Vector3(c, "forest_wind.sigma_m_s");
+  m.forest_wind.dryden.length_scale_m = study::Vector3(c, "forest_wind.length_scale_m");
+  m.forest_wind.dryden.convection_speed_m_s = study::Positive(c, "forest_wind.convection_speed_m_s");
   try {
     physics::ValidateWindFieldParams(m.forest_wind);
   } catch (const std::invalid_argument& e) {
@@ -268,7 +268,7 @@ Flight Fly(const SpinnerParams& vehicle, const World& world, const MissionConfig
   const systems::Context* lio_context = stack.lio ? &diagram->GetSubsystemContext(*stack.lio, root) : nullptr;
   double end = traj->end_time() + m.hover_after;
   if (m.max_time > 0.0) end = std::min(end, m.max_time);
-  examples::ProgressBar bar(label, end, progress);
+  study::ProgressBar bar(label, end, progress);
   double last_solves = 0, last_frames = 0;
   sim.set_monitor([&](const systems::Context& c) {
     bar.Update(c.get_time());
@@ -368,7 +368,7 @@ Metrics Evaluate(const Flight& f) {
   return m;
 }
 
-void SetFlightResults(examples::Results* r, const std::string& prefix, const Flight& f, const Metrics& m,
+void SetFlightResults(study::Results* r, const std::string& prefix, const Flight& f, const Metrics& m,
                       double nmpc_budget_ms) {
   r->Set(prefix + "path_length_m", f.path_length);
   r->Set(prefix + "duration_s", f.duration);
@@ -381,8 +381,8 @@ void SetFlightResults(examples::Results* r, const std::string& prefix, const Fli
   r->Set(prefix + "drift_pct", m.drift_pct);
   r->Set(prefix + "end_point_error_m", m.end_err);
   r->Set(prefix + "max_tracking_error_m", m.max_track);
-  r->Set(prefix + "lio_ms.median", examples::Percentile(f.lio_ms, 0.5));
-  r->Set(prefix + "lio_ms.p99", examples::Percentile(f.lio_ms, 0.99));
+  r->Set(prefix + "lio_ms.median", study::Percentile(f.lio_ms, 0.5));
+  r->Set(prefix + "lio_ms.p99", study::Percentile(f.lio_ms, 0.99));
   r->Set(prefix + "lio_ms.max", f.lio_ms.empty() ? 0.0 : *std::max_element(f.lio_ms.begin(), f.lio_ms.end()));
   r->Set(prefix + "lio_frames", f.frames);
   r->Set(prefix + "lio_frames_skipped", f.skipped);
@@ -392,15 +392,15 @@ void SetFlightResults(examples::Results* r, const std::string& prefix, const Fli
          f.yaw_rate.empty() ? 0.0 : std::accumulate(f.yaw_rate.begin(), f.yaw_rate.end(), 0.0) / f.yaw_rate.size());
   r->Set(prefix + "trim_yaw_rate_rad_s", f.spin0);
   r->Set(prefix + "nmpc_failures", f.nmpc_failures);
-  examples::SetSolveTimeStats(r, prefix + "nmpc", f.solve_ms, nmpc_budget_ms);
+  study::SetSolveTimeStats(r, prefix + "nmpc", f.solve_ms, nmpc_budget_ms);
   r->Set(prefix + "wall_s", f.wall_s);
 }
 
-void WriteFlightFiles(examples::Results* results, const std::filesystem::path& dir, const std::string& tag,
+void WriteFlightFiles(study::Results* results, const std::filesystem::path& dir, const std::string& tag,
                       const Flight& f) {
   const std::string csv_name = "trajectories" + tag + ".csv";
   {
-    examples::CsvWriter csv(dir / csv_name,
+    study::CsvWriter csv(dir / csv_name,
                             {"t", "ref_x_m", "ref_y_m", "ref_z_m", "est_x_m", "est_y_m", "est_z_m", "true_x_m",
                              "true_y_m", "true_z_m", "estimation_error_m", "tracking_error_m", "clearance_m",
                              "lio_matched", "lio_residual_m", "yaw_rate_rad_s"});
@@ -422,7 +422,7 @@ void WriteFlightFiles(examples::Results* results, const std::filesystem::path& d
   }
   const std::string top_name = "top_view" + tag + ".csv";
   {
-    examples::CsvWriter csv(dir / top_name,
+    study::CsvWriter csv(dir / top_name,
                             {"map_x_m", "map_y_m", "ref_x_m", "ref_y_m", "est_x_m", "est_y_m", "true_x_m", "true_y_m"});
     const size_t n = std::max(map_points.size(), f.t.size());
     for (size_t k = 0; k < n; ++k) {
@@ -433,14 +433,14 @@ void WriteFlightFiles(examples::Results* results, const std::filesystem::path& d
     }
     csv.Close();
   }
-  examples::FigureSpec top;
+  study::FigureSpec top;
   top.file = "top_view" + tag + ".png";
   top.csv = top_name;
   top.kind = "map";
   top.y = {"map_x_m", "map_y_m", "ref_x_m", "ref_y_m", "est_x_m", "est_y_m", "true_x_m", "true_y_m"};
   top.title = "LIO map at flight height (top view), reference, estimated and true paths";
   results->AddFigure(top);
-  examples::FigureSpec err;
+  study::FigureSpec err;
   err.file = "estimation_error" + tag + ".png";
   err.csv = csv_name;
   err.y = {"estimation_error_m", "tracking_error_m"};
@@ -450,18 +450,18 @@ void WriteFlightFiles(examples::Results* results, const std::filesystem::path& d
   results->AddFigure(err);
 }
 
-int Run(const examples::StudyOptions& options) {
-  const Config& config = options.config();
+int Run(const study::StudyOptions& options) {
+  const study::Config& config = options.config();
   SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const MissionConfig m = ReadMission(config);
-  const Config& stack_config = config;
+  const study::Config& stack_config = config;
   diagrams::FlightStackParams stack = examples::LoadFlightStackParams(stack_config, vehicle);
   const std::string study = config.GetString("study");
   if (study != "mission" && study != "spin_rates") config.ThrowInvalid("study", "must be mission or spin_rates");
   const bool progress = !options.quiet();
   const double budget_ms = 1e3 / stack.nmpc.rate_hz;
   const auto wall0 = std::chrono::steady_clock::now();
-  examples::Results results;
+  study::Results results;
   results.Set("scene", study == "spin_rates" ? std::string("garage") : m.scene);
   results.Set("estimator", stack.estimator == diagrams::FlightStackParams::Estimator::kLio ? "lio" : "state_sensor");
 
@@ -485,7 +485,7 @@ int Run(const examples::StudyOptions& options) {
       std::printf("%s: %.1f m in %.1f s, complete %s, min clearance %.2f m, ATE %.4f m, drift %.3f %%, "
                   "max tracking %.3f m, LIO median %.2f ms p99 %.2f ms, map %.0f points (%.1f MB)\n",
                   m.scene.c_str(), f.path_length, f.duration, f.complete ? "yes" : "no", f.min_clearance, e.ate,
-                  e.drift_pct, e.max_track, examples::Percentile(f.lio_ms, 0.5), examples::Percentile(f.lio_ms, 0.99),
+                  e.drift_pct, e.max_track, study::Percentile(f.lio_ms, 0.5), study::Percentile(f.lio_ms, 0.99),
                   f.map_points, f.map_bytes / 1e6);
     }
   } else {
@@ -530,5 +530,5 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace spinner
 
 int main(int argc, char** argv) {
-  return spinner::examples::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
+  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
 }

@@ -13,31 +13,31 @@
 #include <chrono>
 #include <cmath>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
-#include "diagrams/simulator/simulator.h"
-#include "examples/support/config_values.h"
-#include "examples/support/csv_writer.h"
-#include "examples/support/progress_bar.h"
-#include "examples/support/results.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/study/config_values.h"
+#include "spinner/study/csv_writer.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/results.h"
 #include "examples/support/step_response.h"
-#include "examples/support/study_options.h"
-#include "physics/mass_spring_damper.h"
-#include "systems/primitives/adder.h"
-#include "systems/primitives/constant.h"
-#include "systems/primitives/gain.h"
-#include "systems/primitives/vector_log.h"
-#include "systems/primitives/zero_order_hold.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/mass_spring_damper.h"
+#include "spinner/systems/primitives/adder.h"
+#include "spinner/systems/primitives/constant.h"
+#include "spinner/systems/primitives/gain.h"
+#include "spinner/systems/primitives/vector_log.h"
+#include "spinner/systems/primitives/zero_order_hold.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
+using study::Config;
+using study::Positive;
 using systems::DiagramBuilder;
 using systems::Simulator;
 
-const examples::StudySpec kSpec{
+const study::StudySpec kSpec{
     "oscillator",
     "A damped mass-spring plant: open loop against its closed form, then under a discrete PD "
     "controller through a 100 Hz zero-order hold.",
@@ -60,15 +60,15 @@ closed_loop:
   settling_band: 0.02
 )"};
 
-double NonNegative(const Config& c, const std::string& key) {
+double NonNegative(const study::Config& c, const std::string& key) {
   const double v = c.GetDouble(key);
   if (!(v >= 0.0)) c.ThrowInvalid(key, "must be >= 0");
   return v;
 }
 
-physics::MassSpringDamperParams PlantParams(const Config& c) {
+physics::MassSpringDamperParams PlantParams(const study::Config& c) {
   physics::MassSpringDamperParams p;
-  p.mass_kg = Positive(c, "plant.mass_kg");
+  p.mass_kg = study::Positive(c, "plant.mass_kg");
   p.stiffness_n_m = NonNegative(c, "plant.stiffness_n_m");
   p.damping_n_s_m = NonNegative(c, "plant.damping_n_s_m");
   return p;
@@ -77,20 +77,20 @@ physics::MassSpringDamperParams PlantParams(const Config& c) {
 void WriteLog(const std::filesystem::path& file, const systems::VectorLogRecord& log,
               const std::vector<std::string>& columns,
               const std::function<std::vector<double>(double, const Eigen::VectorXd&)>& row) {
-  examples::CsvWriter csv(file, columns);
+  study::CsvWriter csv(file, columns);
   for (int k = 0; k < log.num_samples(); ++k) csv.AddRow(row(log.time(k), log.value(k)));
   csv.Close();
 }
 
-int Run(const examples::StudyOptions& options) {
-  const Config& config = options.config();
-  examples::Results results;
+int Run(const study::StudyOptions& options) {
+  const study::Config& config = options.config();
+  study::Results results;
 
   // --- Open loop: the free response against the closed form. -------------------------
   physics::MassSpringDamperParams free = PlantParams(config);
   free.x0_m = config.GetDouble("open_loop.x0_m");
   free.v0_m_s = config.GetDouble("open_loop.v0_m_s");
-  const double t_open = Positive(config, "open_loop.t_end_s");
+  const double t_open = study::Positive(config, "open_loop.t_end_s");
   DiagramBuilder open_builder;
   auto* plant = open_builder.AddNamedSystem<physics::MassSpringDamper>("plant", free);
   auto* zero = open_builder.AddNamedSystem<systems::Constant>("no_force", Eigen::VectorXd::Zero(1));
@@ -100,8 +100,8 @@ int Run(const examples::StudyOptions& options) {
   auto open_loop = open_builder.Build();
 
   Simulator open_sim(*open_loop);
-  open_sim.ResetIntegrator<systems::RungeKutta4Integrator>(Positive(config, "open_loop.step_s"));
-  examples::ProgressBar open_bar("open loop", t_open, !options.quiet());
+  open_sim.ResetIntegrator<systems::RungeKutta4Integrator>(study::Positive(config, "open_loop.step_s"));
+  study::ProgressBar open_bar("open loop", t_open, !options.quiet());
   open_sim.set_monitor([&](const systems::Context& c) { open_bar.Update(c.get_time()); });
   const auto wall0 = std::chrono::steady_clock::now();
   open_sim.AdvanceTo(t_open);
@@ -129,8 +129,8 @@ int Run(const examples::StudyOptions& options) {
   const double kp = NonNegative(config, "closed_loop.kp_n_m");
   const double kd = NonNegative(config, "closed_loop.kd_n_s_m");
   const double r = config.GetDouble("closed_loop.setpoint_m");
-  const double t_closed = Positive(config, "closed_loop.t_end_s");
-  const double period = Positive(config, "closed_loop.control_period_s");
+  const double t_closed = study::Positive(config, "closed_loop.t_end_s");
+  const double period = study::Positive(config, "closed_loop.control_period_s");
   Eigen::MatrixXd pd(1, 2);
   pd << -kp, -kd;
 
@@ -153,8 +153,8 @@ int Run(const examples::StudyOptions& options) {
   auto closed_loop = builder.Build();
 
   Simulator sim(*closed_loop);
-  sim.ResetIntegrator<systems::RungeKutta4Integrator>(Positive(config, "closed_loop.step_s"));
-  examples::ProgressBar bar("closed loop", t_closed, !options.quiet());
+  sim.ResetIntegrator<systems::RungeKutta4Integrator>(study::Positive(config, "closed_loop.step_s"));
+  study::ProgressBar bar("closed loop", t_closed, !options.quiet());
   sim.set_monitor([&](const systems::Context& c) { bar.Update(c.get_time()); });
   sim.AdvanceTo(t_closed);
   bar.Finish();
@@ -168,14 +168,14 @@ int Run(const examples::StudyOptions& options) {
     t[static_cast<size_t>(k)] = state_log.time(k);
     x[static_cast<size_t>(k)] = state_log.value(k)[0];
   }
-  const double band = Positive(config, "closed_loop.settling_band");
+  const double band = study::Positive(config, "closed_loop.settling_band");
   results.Set("settling_time_s", examples::SettlingTime(t, x, r, band));
   results.Set("overshoot", examples::Overshoot(t, x, r));
   results.Set("closed_loop.final_position_m", x.back());
   results.Set("closed_loop.control_updates", sim.get_statistics().discrete_updates);
   results.Set("closed_loop.steps", sim.get_statistics().steps);
   {
-    examples::CsvWriter csv(options.out_dir() / "closed_loop.csv", {"t", "x_m", "v_m_s", "f_n", "setpoint_m"});
+    study::CsvWriter csv(options.out_dir() / "closed_loop.csv", {"t", "x_m", "v_m_s", "f_n", "setpoint_m"});
     for (int k = 0; k < state_log.num_samples(); ++k) {
       csv.AddRow({state_log.time(k), state_log.value(k)[0], state_log.value(k)[1],
                   force_log.value(k)[0], r});
@@ -183,14 +183,14 @@ int Run(const examples::StudyOptions& options) {
     csv.Close();
   }
 
-  examples::FigureSpec open_fig;
+  study::FigureSpec open_fig;
   open_fig.file = "open_loop.png";
   open_fig.csv = "open_loop.csv";
   open_fig.y = {"x_m", "x_analytic_m"};
   open_fig.title = "Open loop: RK4 against the closed form";
   open_fig.ylabel = "position [m]";
   results.AddFigure(open_fig);
-  examples::FigureSpec err_fig;
+  study::FigureSpec err_fig;
   err_fig.file = "open_loop_error.png";
   err_fig.csv = "open_loop.csv";
   err_fig.y = {"abs_error_m"};
@@ -198,7 +198,7 @@ int Run(const examples::StudyOptions& options) {
   err_fig.ylabel = "error [m]";
   err_fig.logy = true;
   results.AddFigure(err_fig);
-  examples::FigureSpec closed_fig;
+  study::FigureSpec closed_fig;
   closed_fig.file = "closed_loop.png";
   closed_fig.csv = "closed_loop.csv";
   closed_fig.y = {"x_m", "setpoint_m"};
@@ -213,4 +213,4 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace
 }  // namespace spinner
 
-int main(int argc, char** argv) { return spinner::examples::RunStudy(argc, argv, spinner::kSpec, spinner::Run); }
+int main(int argc, char** argv) { return spinner::study::RunStudy(argc, argv, spinner::kSpec, spinner::Run); }

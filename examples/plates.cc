@@ -34,25 +34,25 @@
 
 #include <Eigen/LU>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "examples/support/config_values.h"
-#include "examples/support/csv_writer.h"
-#include "examples/support/progress_bar.h"
-#include "examples/support/results.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/study/config_values.h"
+#include "spinner/study/csv_writer.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/results.h"
 #include "examples/support/spinner_hover.h"
-#include "examples/support/study_options.h"
-#include "physics/spinner_plant.h"
-#include "systems/controllers/hover_controller.h"
-#include "systems/primitives/constant.h"
-#include "systems/primitives/vector_log.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/controllers/hover_controller.h"
+#include "spinner/systems/primitives/constant.h"
+#include "spinner/systems/primitives/vector_log.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
+using study::Config;
+using study::Positive;
 using physics::SpinnerParams;
 using physics::SpinnerPlant;
 
@@ -84,8 +84,8 @@ controller:                              # systems/controllers/hover_controller.
   attitude_damping: 0.8
 )";
 
-const examples::StudySpec& Spec() {
-  static const examples::StudySpec spec{
+const study::StudySpec& Spec() {
+  static const study::StudySpec spec{
       "plates",
       "Anti-torque plates of 20, 30 and 40 mm (paper Sec. IV-A): fit the plate model's two "
       "coefficients to the paper's hover yaw rates, fly each width from take-off to a steady "
@@ -105,7 +105,7 @@ struct StudyConfig {
   double sweep_lo_mm = 10, sweep_hi_mm = 50;
 };
 
-StudyConfig ReadStudy(const Config& c, const SpinnerParams& vehicle) {
+StudyConfig ReadStudy(const study::Config& c, const SpinnerParams& vehicle) {
   StudyConfig s;
   s.widths_mm = c.GetDoubles("study.widths_mm");
   s.paper_rad_s = c.GetDoubles("study.paper_yaw_rate_rad_s");
@@ -122,15 +122,15 @@ StudyConfig ReadStudy(const Config& c, const SpinnerParams& vehicle) {
       c.ThrowInvalid("study.widths_mm", "a plate must be narrower than twice the hub radius");
     }
   }
-  s.check_width_mm = Positive(c, "study.check_width_mm");
+  s.check_width_mm = study::Positive(c, "study.check_width_mm");
   s.fit = c.GetBool("study.fit");
-  s.altitude_m = Positive(c, "study.hover_altitude_m");
-  s.duration_s = Positive(c, "study.duration_s");
-  s.window_s = Positive(c, "study.steady_window_s");
+  s.altitude_m = study::Positive(c, "study.hover_altitude_m");
+  s.duration_s = study::Positive(c, "study.duration_s");
+  s.window_s = study::Positive(c, "study.steady_window_s");
   if (!(s.window_s < s.duration_s)) c.ThrowInvalid("study.steady_window_s", "must be below study.duration_s");
-  s.fraction = Positive(c, "study.spin_up_fraction");
+  s.fraction = study::Positive(c, "study.spin_up_fraction");
   if (!(s.fraction < 1.0)) c.ThrowInvalid("study.spin_up_fraction", "must be below 1");
-  s.sample_s = Positive(c, "study.sample_period_s");
+  s.sample_s = study::Positive(c, "study.sample_period_s");
   if (!(s.sample_s <= s.window_s / 10.0)) {
     c.ThrowInvalid("study.sample_period_s", "must be at most a tenth of study.steady_window_s");
   }
@@ -141,7 +141,7 @@ StudyConfig ReadStudy(const Config& c, const SpinnerParams& vehicle) {
     for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
     c.ThrowInvalid("study.integrator", "unknown integrator (one of: " + list + ")");
   }
-  s.rtol = Positive(c, "study.rtol");
+  s.rtol = study::Positive(c, "study.rtol");
   const auto sweep = c.GetDoubles("study.sweep_widths_mm");
   if (sweep.size() != 2 || !(sweep[0] > 0.0) || !(sweep[1] > sweep[0])) {
     c.ThrowInvalid("study.sweep_widths_mm", "needs [lo, hi] with 0 < lo < hi");
@@ -151,7 +151,7 @@ StudyConfig ReadStudy(const Config& c, const SpinnerParams& vehicle) {
   return s;
 }
 
-systems::HoverControllerParams ReadController(const Config& c, const SpinnerParams& v) {
+systems::HoverControllerParams ReadController(const study::Config& c, const SpinnerParams& v) {
   systems::HoverControllerParams p = examples::HoverControllerParamsFor(v);
   p.position_gain_1_s = c.GetDouble("controller.position_gain_1_s");
   p.velocity_gain_1_s = c.GetDouble("controller.velocity_gain_1_s");
@@ -298,7 +298,7 @@ Flight Fly(const SpinnerParams& vehicle, const systems::HoverControllerParams& c
   config.variable.rtol = s.rtol;
   config.variable.atol = s.rtol;
   sim.set_integrator(systems::MakeIntegrator(s.integrator, config));
-  examples::ProgressBar bar(label, s.duration_s, progress);
+  study::ProgressBar bar(label, s.duration_s, progress);
   sim.set_monitor([&](const systems::Context& c) { bar.Update(c.get_time()); });
   const auto wall0 = std::chrono::steady_clock::now();
   sim.AdvanceTo(s.duration_s + 0.5 * s.sample_s);  // the sample at duration_s included
@@ -345,13 +345,13 @@ double Pct(double value, double reference) { return 100.0 * (value - reference) 
 
 // --- The study ------------------------------------------------------------------------------
 
-int Run(const examples::StudyOptions& options) {
-  const Config& config = options.config();
+int Run(const study::StudyOptions& options) {
+  const study::Config& config = options.config();
   const SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const StudyConfig s = ReadStudy(config, vehicle);
   const systems::HoverControllerParams control = ReadController(config, vehicle);
   const bool progress = !options.quiet();
-  examples::Results results;
+  study::Results results;
   const auto wall0 = std::chrono::steady_clock::now();
 
   // 1. The fit (quasi-static balance of the plant), on all three widths and leaving 30 out.
@@ -381,7 +381,7 @@ int Run(const examples::StudyOptions& options) {
                            "plates " + Key(s.check_width_mm) + " mm", progress);
 
   // --- results.json -------------------------------------------------------------------------
-  examples::Results rates, paper, spin_up, errors, quasi, takeoff;
+  study::Results rates, paper, spin_up, errors, quasi, takeoff;
   for (size_t i = 0; i < 3; ++i) {
     const std::string k = Key(s.widths_mm[i]);
     rates.Set(k, flights[i].steady_rad_s);
@@ -402,10 +402,10 @@ int Run(const examples::StudyOptions& options) {
   const double momentum_swirl = vehicle.torque_coeff_m * thrust /
                                 (vehicle.air_density_kg_m3 * reference.rotor_aero().disk_area_m2() *
                                  v_i * 0.6 * vehicle.rotor_radius_m);
-  examples::Results f;
+  study::Results f;
   f.Set("crossflow_drag_coeff", fit.drag);
   f.Set("swirl_ratio", fit.swirl);
-  examples::Results meaning;
+  study::Results meaning;
   meaning.Set("crossflow_drag_coeff",
               "C_D: normal-force coefficient of each plate half, N = 1/2 rho C_D (S/2) |c| c for "
               "crossflow c (a flat plate broadside has 1.2-2)");
@@ -421,7 +421,7 @@ int Run(const examples::StudyOptions& options) {
   f.Set("induced_velocity_m_s", v_i);
   f.Set("quasi_static_yaw_rate_rad_s", quasi);
   f.Set("iterations", fit.iterations);
-  examples::Results loo_fit;
+  study::Results loo_fit;
   loo_fit.Set("crossflow_drag_coeff", loo.drag);
   loo_fit.Set("swirl_ratio", loo.swirl);
   f.Set("leave_one_out", loo_fit);
@@ -455,7 +455,7 @@ int Run(const examples::StudyOptions& options) {
     for (double w : s.widths_mm) columns.push_back("yaw_rate_" + Key(w) + "mm_rad_s");
     for (double w : s.widths_mm) columns.push_back("paper_" + Key(w) + "mm_rad_s");
     for (double w : s.widths_mm) columns.push_back("altitude_" + Key(w) + "mm_m");
-    examples::CsvWriter csv(options.out_dir() / "yaw_rate.csv", columns);
+    study::CsvWriter csv(options.out_dir() / "yaw_rate.csv", columns);
     for (size_t k = 0; k < flights[0].t.size(); ++k) {
       std::vector<double> row{flights[0].t[k]};
       for (const Flight& fl : flights) row.push_back(k < fl.yaw_rate.size() ? fl.yaw_rate[k] : NAN);
@@ -466,7 +466,7 @@ int Run(const examples::StudyOptions& options) {
     csv.Close();
   }
   {
-    examples::CsvWriter csv(options.out_dir() / "width_sweep.csv",
+    study::CsvWriter csv(options.out_dir() / "width_sweep.csv",
                             {"width_mm", "quasi_static_yaw_rate_rad_s"});
     const int n = 41;
     for (int k = 0; k < n; ++k) {
@@ -480,7 +480,7 @@ int Run(const examples::StudyOptions& options) {
     }
     csv.Close();
   }
-  examples::FigureSpec yaw;
+  study::FigureSpec yaw;
   yaw.file = "yaw_rate.png";
   yaw.csv = "yaw_rate.csv";
   for (double w : s.widths_mm) yaw.y.push_back("yaw_rate_" + Key(w) + "mm_rad_s");
@@ -488,14 +488,14 @@ int Run(const examples::StudyOptions& options) {
   yaw.title = "Yaw rate from take-off with anti-torque plates (lines: flown; flat: paper)";
   yaw.ylabel = "yaw rate [rad/s]";
   results.AddFigure(yaw);
-  examples::FigureSpec alt;
+  study::FigureSpec alt;
   alt.file = "altitude.png";
   alt.csv = "yaw_rate.csv";
   for (double w : s.widths_mm) alt.y.push_back("altitude_" + Key(w) + "mm_m");
   alt.title = "Altitude under the hover controller";
   alt.ylabel = "altitude [m]";
   results.AddFigure(alt);
-  examples::FigureSpec sweep;
+  study::FigureSpec sweep;
   sweep.file = "width_sweep.png";
   sweep.csv = "width_sweep.csv";
   sweep.x = "width_mm";
@@ -522,5 +522,5 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace spinner
 
 int main(int argc, char** argv) {
-  return spinner::examples::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
+  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
 }

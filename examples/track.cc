@@ -27,27 +27,27 @@
 #include <string>
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "diagrams/spinner/flight_stack.h"
-#include "diagrams/spinner/simulated_vehicle.h"
-#include "examples/support/config_values.h"
-#include "examples/support/csv_writer.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/study/config_values.h"
+#include "spinner/study/csv_writer.h"
 #include "examples/support/flight_config.h"
-#include "examples/support/progress_bar.h"
-#include "examples/support/results.h"
-#include "examples/support/statistics.h"
-#include "examples/support/study_options.h"
-#include "physics/spinner_plant.h"
-#include "systems/planning/lemniscate.h"
-#include "systems/sensors/noise.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/results.h"
+#include "spinner/study/statistics.h"
+#include "spinner/study/study_options.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/planning/lemniscate.h"
+#include "spinner/systems/sensors/noise.h"
 
 namespace spinner {
 namespace {
 
-using examples::Config;
-using examples::Positive;
+using study::Config;
+using study::Positive;
 using physics::SpinnerParams;
 
 constexpr const char* kStudyYaml = R"(study:
@@ -65,8 +65,8 @@ constexpr const char* kStudyYaml = R"(study:
   ablation: true                         # also fly trial 1 without INDI
 )";
 
-const examples::StudySpec& Spec() {
-  static const examples::StudySpec spec{
+const study::StudySpec& Spec() {
+  static const study::StudySpec spec{
       "track",
       "Lemniscate tracking at 2.0 m/s peak (paper Sec. IV-B): three trials of NMPC + INDI on "
       "the full plant with sensor noise; RMS and maximum position errors (Eqs. 15-16), NMPC "
@@ -75,7 +75,7 @@ const examples::StudySpec& Spec() {
   return spec;
 }
 
-Eigen::Vector3d Vec3(const Config& c, const std::string& key) {
+Eigen::Vector3d Vec3(const study::Config& c, const std::string& key) {
   const std::vector<double> v = c.GetDoubles(key);
   if (v.size() != 3) c.ThrowInvalid(key, "needs 3 values");
   return Eigen::Vector3d(v[0], v[1], v[2]);
@@ -92,7 +92,7 @@ struct StudyConfig {
   systems::StateSensorParams state;
 };
 
-StudyConfig Read(const Config& c, const SpinnerParams& vehicle) {
+StudyConfig Read(const study::Config& c, const SpinnerParams& vehicle) {
   StudyConfig s;
   s.trials = static_cast<int>(c.GetDouble("study.trials"));
   if (s.trials < 1 || s.trials != c.GetDouble("study.trials"))
@@ -100,17 +100,17 @@ StudyConfig Read(const Config& c, const SpinnerParams& vehicle) {
   s.paper = c.GetDoubles("study.paper_rms_error_m");
   s.lemniscate.centre_m = Vec3(c, "study.centre_m");
   s.lemniscate.extents_m = Vec3(c, "study.extents_m");
-  s.lemniscate.peak_speed_m_s = Positive(c, "study.peak_speed_m_s");
+  s.lemniscate.peak_speed_m_s = study::Positive(c, "study.peak_speed_m_s");
   const double laps = c.GetDouble("study.laps");
   if (!(laps >= 1.0) || laps != std::floor(laps)) c.ThrowInvalid("study.laps", "must be a whole number >= 1");
   s.lemniscate.laps = static_cast<int>(laps);
-  s.lemniscate.ramp_time_s = Positive(c, "study.ramp_time_s");
+  s.lemniscate.ramp_time_s = study::Positive(c, "study.ramp_time_s");
   s.lemniscate.start_time_s = c.GetDouble("study.settle_s");
   if (!(s.lemniscate.start_time_s >= 0.0)) c.ThrowInvalid("study.settle_s", "must be >= 0");
   s.offset_m = c.GetDouble("study.initial_offset_m");
   if (!(s.offset_m >= 0.0)) c.ThrowInvalid("study.initial_offset_m", "must be >= 0");
   s.integrator = c.GetString("study.integrator");
-  s.step_s = Positive(c, "study.step_s");
+  s.step_s = study::Positive(c, "study.step_s");
   s.ablation = c.GetBool("study.ablation");
   s.stack = examples::LoadFlightStackParams(c, vehicle);
   s.state = examples::LoadStateSensorParams(c);
@@ -172,7 +172,7 @@ Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t see
   const double dt = 1.0 / sp.nmpc.rate_hz;
   const auto& plant_context = diagram->GetSubsystemContext(*v.plant, sim.get_context());
   const auto& nmpc_context = diagram->GetSubsystemContext(*stack.nmpc, sim.get_context());
-  examples::ProgressBar bar(label, end, progress);
+  study::ProgressBar bar(label, end, progress);
   Flight f;
   double solves = 0, sum2 = 0, yaw_sum = 0, est_sum2 = 0;
   const systems::Context& estimate_context = diagram->GetSubsystemContext(stack.estimate->get_system(), sim.get_context());
@@ -220,8 +220,8 @@ Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t see
   return f;
 }
 
-int Run(const examples::StudyOptions& options) {
-  const Config& config = options.config();
+int Run(const study::StudyOptions& options) {
+  const study::Config& config = options.config();
   const SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const StudyConfig s = Read(config, vehicle);
   const bool progress = !options.quiet();
@@ -240,7 +240,7 @@ int Run(const examples::StudyOptions& options) {
   Flight direct;
   if (s.ablation) direct = Fly(vehicle, s, options.seed() * 1000, false, scene, "nmpc only", progress);
 
-  examples::Results results;
+  study::Results results;
   std::vector<double> rms, max, all_ms, all_iterations;
   double failures = 0, yaw = 0;
   for (const Flight& f : flights) {
@@ -260,10 +260,10 @@ int Run(const examples::StudyOptions& options) {
   }
   results.Set("max_error_m", max);
   results.Set("paper_rms_error_m", s.paper);
-  examples::SetSolveTimeStats(&results, "nmpc", all_ms, 1e3 / s.stack.nmpc.rate_hz);
+  study::SetSolveTimeStats(&results, "nmpc", all_ms, 1e3 / s.stack.nmpc.rate_hz);
   results.Set("nmpc_failures", failures);
-  results.Set("nmpc_iterations.median", examples::Percentile(all_iterations, 0.5));
-  results.Set("nmpc_iterations.max", examples::Percentile(all_iterations, 1.0));
+  results.Set("nmpc_iterations.median", study::Percentile(all_iterations, 0.5));
+  results.Set("nmpc_iterations.max", study::Percentile(all_iterations, 1.0));
   std::vector<double> statuses;
   for (const Flight& f : flights) statuses.insert(statuses.end(), f.failure_status.begin(), f.failure_status.end());
   results.Set("nmpc_failure_status", statuses);
@@ -293,7 +293,7 @@ int Run(const examples::StudyOptions& options) {
       columns.push_back("yaw_rate_" + k + "_rad_s");
     }
     if (s.ablation) columns.push_back("error_nmpc_only_m");
-    examples::CsvWriter csv(options.out_dir() / "track.csv", columns);
+    study::CsvWriter csv(options.out_dir() / "track.csv", columns);
     const Flight& f0 = flights.front();
     for (size_t k = 0; k < f0.t.size(); ++k) {
       std::vector<double> row{f0.t[k], f0.p_ref[k].x(), f0.p_ref[k].y(), f0.p_ref[k].z()};
@@ -315,7 +315,7 @@ int Run(const examples::StudyOptions& options) {
       columns.push_back("trial_" + std::to_string(i + 1) + "_error_m");
       rows = std::max(rows, flights[i].window_errors.size());
     }
-    examples::CsvWriter csv(options.out_dir() / "errors.csv", columns);
+    study::CsvWriter csv(options.out_dir() / "errors.csv", columns);
     for (size_t k = 0; k < rows; ++k) {
       std::vector<double> row;
       for (const Flight& f : flights) row.push_back(k < f.window_errors.size() ? f.window_errors[k] : NAN);
@@ -323,7 +323,7 @@ int Run(const examples::StudyOptions& options) {
     }
     csv.Close();
   }
-  examples::FigureSpec paths;
+  study::FigureSpec paths;
   paths.file = "paths.png";
   paths.csv = "track.csv";
   paths.kind = "xy";
@@ -335,7 +335,7 @@ int Run(const examples::StudyOptions& options) {
   }
   paths.title = "Lemniscate: reference and flown paths (top view)";
   results.AddFigure(paths);
-  examples::FigureSpec violins;
+  study::FigureSpec violins;
   violins.file = "errors.png";
   violins.csv = "errors.csv";
   violins.kind = "violin";
@@ -343,7 +343,7 @@ int Run(const examples::StudyOptions& options) {
   violins.title = "Position error per trial over [t1, t2] (white: mean; bar: +/- 1 std)";
   violins.ylabel = "error [m]";
   results.AddFigure(violins);
-  examples::FigureSpec error;
+  study::FigureSpec error;
   error.file = "error.png";
   error.csv = "track.csv";
   for (size_t i = 0; i < flights.size(); ++i) error.y.push_back("error_" + std::to_string(i + 1) + "_m");
@@ -351,7 +351,7 @@ int Run(const examples::StudyOptions& options) {
   error.title = "Position error |p - p_ref| (trials with INDI; and the NMPC alone)";
   error.ylabel = "error [m]";
   results.AddFigure(error);
-  examples::FigureSpec altitude;
+  study::FigureSpec altitude;
   altitude.file = "altitude.png";
   altitude.csv = "track.csv";
   altitude.y = {"ref_z_m"};
@@ -359,7 +359,7 @@ int Run(const examples::StudyOptions& options) {
   altitude.title = "Altitude: reference and flown";
   altitude.ylabel = "z [m]";
   results.AddFigure(altitude);
-  examples::FigureSpec yaw_rate;
+  study::FigureSpec yaw_rate;
   yaw_rate.file = "yaw_rate.png";
   yaw_rate.csv = "track.csv";
   for (size_t i = 0; i < flights.size(); ++i) yaw_rate.y.push_back("yaw_rate_" + std::to_string(i + 1) + "_rad_s");
@@ -376,7 +376,7 @@ int Run(const examples::StudyOptions& options) {
                   flights[i].failures);
     }
     std::printf("track: NMPC solve median %.2f ms, p99 %.2f ms, max %.2f ms over %zu solves\n",
-                examples::Percentile(all_ms, 0.5), examples::Percentile(all_ms, 0.99), examples::Percentile(all_ms, 1.0),
+                study::Percentile(all_ms, 0.5), study::Percentile(all_ms, 0.99), study::Percentile(all_ms, 1.0),
                 all_ms.size());
     if (s.ablation) std::printf("track: ablation RMS NMPC only %.3f m vs NMPC + INDI %.3f m\n", direct.rms, flights.front().rms);
   }
@@ -387,5 +387,5 @@ int Run(const examples::StudyOptions& options) {
 }  // namespace spinner
 
 int main(int argc, char** argv) {
-  return spinner::examples::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
+  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
 }

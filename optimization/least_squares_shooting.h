@@ -49,9 +49,9 @@
 
 #include <Eigen/Core>
 
-#include "optimization/multiple_shooting.h"
-#include "optimization/nlp.h"
-#include "optimization/shooting_discretization.h"
+#include "spinner/optimization/multiple_shooting.h"
+#include "spinner/optimization/nlp.h"
+#include "spinner/optimization/shooting_discretization.h"
 
 namespace spinner::optimization {
 

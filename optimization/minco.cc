@@ -1,4 +1,4 @@
-#include "optimization/minco.h"
+#include "spinner/optimization/minco.h"
 
 #include <algorithm>
 #include <cmath>

@@ -79,7 +79,7 @@
 
 #include <Eigen/Core>
 
-#include "optimization/banded_system.h"
+#include "spinner/optimization/banded_system.h"
 
 namespace spinner::optimization {
 

@@ -35,8 +35,8 @@
 
 #include <Eigen/Core>
 
-#include "optimization/nlp.h"
-#include "optimization/shooting_discretization.h"
+#include "spinner/optimization/nlp.h"
+#include "spinner/optimization/shooting_discretization.h"
 
 namespace spinner::optimization {
 

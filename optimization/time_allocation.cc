@@ -1,4 +1,4 @@
-#include "optimization/time_allocation.h"
+#include "spinner/optimization/time_allocation.h"
 
 #include <cmath>
 #include <cstdio>

@@ -1,7 +1,7 @@
 spinner_library(NAME spinner_physics
   SOURCES mass_spring_damper.cc
           multibody_spec.cc simbody_plant.cc simbody_native_run.cc
-  DEPS spinner_systems_framework
+  DEPS spinner_systems_framework spinner_study
   PRIVATE_DEPS spinner_deps_sundials_simbody)
 
 # The files that include Simbody.h (see cmake/SpinnerDependencies.cmake).
@@ -28,6 +28,5 @@ target_sources(spinner_physics PRIVATE
 spinner_sources_include_simbody(spinner_plant.cc)
 
 # --- Scenes and the Embree ray caster (issue 5) ----------------------------------
-find_package(tinyobjloader REQUIRED)
 target_sources(spinner_physics PRIVATE scene.cc scene_generators.cc obj_loader.cc)
 target_link_libraries(spinner_physics PRIVATE embree tinyobjloader::tinyobjloader)

@@ -1,4 +1,4 @@
-#include "physics/anti_torque_plate.h"
+#include "spinner/physics/anti_torque_plate.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "physics/ground_contact.h"
+#include "spinner/physics/ground_contact.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "physics/mass_spring_damper.h"
+#include "spinner/physics/mass_spring_damper.h"
 
 #include <cmath>
 #include <stdexcept>

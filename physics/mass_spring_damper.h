@@ -13,7 +13,7 @@
 /// state only. `CalcFreeResponse` gives the closed-form unforced solution,
 /// against which integrators and the example are checked.
 
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::physics {
 

@@ -1,4 +1,4 @@
-#include "physics/multibody_spec.h"
+#include "spinner/physics/multibody_spec.h"
 
 #include <cmath>
 #include <sstream>

@@ -1,4 +1,4 @@
-#include "physics/obj_loader.h"
+#include "spinner/physics/obj_loader.h"
 
 #include <algorithm>
 #include <stdexcept>

@@ -15,7 +15,7 @@
 
 #include <Eigen/Geometry>
 
-#include "physics/scene.h"
+#include "spinner/physics/scene.h"
 
 namespace spinner::physics {
 

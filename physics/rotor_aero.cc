@@ -1,4 +1,4 @@
-#include "physics/rotor_aero.h"
+#include "spinner/physics/rotor_aero.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "physics/scene.h"
+#include "spinner/physics/scene.h"
 
 #include <algorithm>
 #include <atomic>
@@ -10,7 +10,7 @@
 
 #include <embree3/rtcore.h>
 
-#include "physics/scene_embree.h"
+#include "spinner/physics/scene_embree.h"
 
 namespace spinner::physics {
 

@@ -6,7 +6,7 @@
 
 #include <embree3/rtcore.h>
 
-#include "physics/scene.h"
+#include "spinner/physics/scene.h"
 
 namespace spinner::physics {
 

@@ -1,4 +1,4 @@
-#include "physics/scene_generators.h"
+#include "spinner/physics/scene_generators.h"
 
 #include <algorithm>
 #include <cmath>

@@ -28,7 +28,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "physics/scene.h"
+#include "spinner/physics/scene.h"
 
 namespace spinner::physics {
 

@@ -1,4 +1,4 @@
-#include "physics/simbody_native_run.h"
+#include "spinner/physics/simbody_native_run.h"
 
 #include <chrono>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "physics/simbody_plant_internal.h"
+#include "spinner/physics/simbody_plant_internal.h"
 
 namespace spinner::physics {
 

@@ -20,7 +20,7 @@
 
 #include <Eigen/Core>
 
-#include "physics/simbody_plant.h"
+#include "spinner/physics/simbody_plant.h"
 
 namespace spinner::physics {
 

@@ -1,11 +1,11 @@
-#include "physics/simbody_plant.h"
+#include "spinner/physics/simbody_plant.h"
 
 #include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
-#include "physics/simbody_plant_internal.h"
+#include "spinner/physics/simbody_plant_internal.h"
 
 namespace spinner::physics {
 

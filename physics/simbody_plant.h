@@ -68,8 +68,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "physics/multibody_spec.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/physics/multibody_spec.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::physics {
 

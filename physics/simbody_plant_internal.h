@@ -27,7 +27,7 @@
 #endif
 #include <Simbody.h>
 
-#include "physics/simbody_plant.h"
+#include "spinner/physics/simbody_plant.h"
 
 namespace spinner::physics::internal {
 

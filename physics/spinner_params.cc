@@ -1,4 +1,4 @@
-#include "physics/spinner_params.h"
+#include "spinner/physics/spinner_params.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
-#include "physics/rotor_aero.h"
+#include "spinner/physics/rotor_aero.h"
 
 namespace spinner::physics {
 

@@ -14,7 +14,7 @@
 /// three rotor bodies and the rest to the airframe.
 ///
 /// Linking: spinner_physics holds the struct, the validation, the YAML text
-/// and LoadSpinnerParams(const ParamSource&); the examples::Config overloads
+/// and LoadSpinnerParams(const ParamSource&); the study::Config overloads
 /// are inline, so a program that calls them links spinner_examples_support.
 ///
 /// Validation: LoadSpinnerParams rejects, with a one-line ConfigError naming
@@ -48,9 +48,9 @@
 
 #include <Eigen/Core>
 
-#include "examples/support/config.h"
-#include "physics/anti_torque_plate.h"
-#include "physics/ground_contact.h"
+#include "spinner/study/config.h"
+#include "spinner/physics/anti_torque_plate.h"
+#include "spinner/physics/ground_contact.h"
 
 namespace spinner::physics {
 
@@ -122,7 +122,7 @@ void ValidateSpinnerParams(const SpinnerParams& params);
 
 /// A read-only view of a configuration subtree, so that spinner_physics need
 /// not link examples/support (which links spinner_physics): the binding to
-/// examples::Config below is inline and compiled where it is used.
+/// study::Config below is inline and compiled where it is used.
 class ParamSource {
  public:
   virtual ~ParamSource() = default;
@@ -132,7 +132,7 @@ class ParamSource {
   virtual double GetDouble(std::string_view path) const = 0;
   virtual std::vector<double> GetDoubles(std::string_view path) const = 0;
   virtual bool GetBool(std::string_view path) const = 0;
-  /// Each throws the source's user-input error (examples::ConfigError).
+  /// Each throws the source's user-input error (study::ConfigError).
   [[noreturn]] virtual void ThrowInvalid(std::string_view path, std::string_view why) const = 0;
   [[noreturn]] virtual void ThrowUnknown(std::string_view path,
                                          std::string_view expected) const = 0;
@@ -143,10 +143,10 @@ class ParamSource {
 SpinnerParams LoadSpinnerParams(const ParamSource& spinner);
 
 namespace internal {
-/// ParamSource over an examples::Config subtree.
+/// ParamSource over an study::Config subtree.
 class ConfigParamSource final : public ParamSource {
  public:
-  explicit ConfigParamSource(const examples::Config& config) : config_(config) {}
+  explicit ConfigParamSource(const study::Config& config) : config_(config) {}
   std::vector<std::string> Keys(std::string_view path) const override {
     return path.empty() ? config_.Keys() : config_.Sub(path).Keys();
   }
@@ -160,11 +160,11 @@ class ConfigParamSource final : public ParamSource {
     config_.ThrowInvalid(path, why);
   }
   [[noreturn]] void ThrowUnknown(std::string_view path, std::string_view expected) const override {
-    throw examples::ConfigError(config_.Where(path) + ": unknown config key '" + Full(path) +
+    throw study::ConfigError(config_.Where(path) + ": unknown config key '" + Full(path) +
                                 "' (expected one of: " + std::string(expected) + ")");
   }
   [[noreturn]] void ThrowMissing(std::string_view path) const override {
-    throw examples::ConfigError("missing config key '" + Full(path) + "'");
+    throw study::ConfigError("missing config key '" + Full(path) + "'");
   }
 
  private:
@@ -172,27 +172,27 @@ class ConfigParamSource final : public ParamSource {
     return config_.prefix().empty() ? std::string(path)
                                     : config_.prefix() + "." + std::string(path);
   }
-  const examples::Config& config_;
+  const study::Config& config_;
 };
 }  // namespace internal
 
 /// Reads and validates the `spinner` subtree of a study's configuration
-/// (pass config.Sub("spinner")). @throws examples::ConfigError naming the key.
-inline SpinnerParams LoadSpinnerParams(const examples::Config& spinner) {
+/// (pass config.Sub("spinner")). @throws study::ConfigError naming the key.
+inline SpinnerParams LoadSpinnerParams(const study::Config& spinner) {
   return LoadSpinnerParams(internal::ConfigParamSource(spinner));
 }
 
 /// The defaults of configs/spinner.yaml.
 inline SpinnerParams DefaultSpinnerParams() {
   static const SpinnerParams params =
-      LoadSpinnerParams(examples::Config::FromDefaults(DefaultSpinnerYaml()).Sub("spinner"));
+      LoadSpinnerParams(study::Config::FromDefaults(DefaultSpinnerYaml()).Sub("spinner"));
   return params;
 }
 
 /// The defaults overlaid with the YAML file at `path` (same layout, a top-level
-/// `spinner:` key). @throws examples::ConfigError naming the file, line and key.
+/// `spinner:` key). @throws study::ConfigError naming the file, line and key.
 inline SpinnerParams LoadSpinnerParamsFile(const std::filesystem::path& path) {
-  examples::Config config = examples::Config::FromDefaults(DefaultSpinnerYaml());
+  study::Config config = study::Config::FromDefaults(DefaultSpinnerYaml());
   config.MergeFile(path);
   return LoadSpinnerParams(config.Sub("spinner"));
 }

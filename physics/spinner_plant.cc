@@ -1,4 +1,4 @@
-#include "physics/spinner_plant.h"
+#include "spinner/physics/spinner_plant.h"
 
 #include <algorithm>
 #include <array>
@@ -9,8 +9,8 @@
 
 #include <Eigen/LU>
 
-#include "physics/ground_contact.h"
-#include "physics/simbody_plant_internal.h"
+#include "spinner/physics/ground_contact.h"
+#include "spinner/physics/simbody_plant_internal.h"
 
 namespace spinner::physics {
 

@@ -66,10 +66,10 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "physics/anti_torque_plate.h"
-#include "physics/rotor_aero.h"
-#include "physics/simbody_plant.h"
-#include "physics/spinner_params.h"
+#include "spinner/physics/anti_torque_plate.h"
+#include "spinner/physics/rotor_aero.h"
+#include "spinner/physics/simbody_plant.h"
+#include "spinner/physics/spinner_params.h"
 
 namespace spinner::physics {
 

@@ -1,4 +1,4 @@
-#include "physics/wind_field.h"
+#include "spinner/physics/wind_field.h"
 
 #include <cmath>
 #include <random>

@@ -1,5 +1,4 @@
 # The real-time executor (issue 8, item 1): a diagram's events against CLOCK_MONOTONIC.
-find_package(Threads REQUIRED)
 spinner_library(NAME spinner_realtime
   SOURCES realtime_executor.cc fd_notifier.cc
   DEPS spinner_diagrams spinner_systems_framework Threads::Threads)

@@ -1,4 +1,4 @@
-#include "diagrams/realtime/fd_notifier.h"
+#include "spinner/diagrams/realtime/fd_notifier.h"
 
 #include <poll.h>
 

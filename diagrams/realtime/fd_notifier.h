@@ -13,7 +13,7 @@
 #include <cstdint>
 #include <thread>
 
-#include "diagrams/realtime/realtime_executor.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "diagrams/realtime/realtime_executor.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
 
 #include <pthread.h>
 #include <sched.h>

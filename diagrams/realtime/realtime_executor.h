@@ -45,9 +45,9 @@
 #include <string>
 #include <vector>
 
-#include "systems/framework/context.h"
-#include "systems/framework/leaf_system.h"
-#include "systems/framework/system.h"
+#include "spinner/systems/framework/context.h"
+#include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "diagrams/simulator/arkode_integrator.h"
+#include "spinner/diagrams/simulator/arkode_integrator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +17,7 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
-#include "diagrams/simulator/sundials_support.h"
+#include "spinner/diagrams/simulator/sundials_support.h"
 
 namespace spinner::systems {
 namespace {

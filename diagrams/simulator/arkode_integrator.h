@@ -69,8 +69,8 @@
 #include <memory>
 #include <string>
 
-#include "diagrams/simulator/integrator.h"
-#include "diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/integrator.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "diagrams/simulator/cvode_integrator.h"
+#include "spinner/diagrams/simulator/cvode_integrator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +17,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
-#include "diagrams/simulator/sundials_support.h"
+#include "spinner/diagrams/simulator/sundials_support.h"
 
 namespace spinner::systems {
 namespace {

@@ -1,4 +1,4 @@
-#include "diagrams/simulator/explicit_euler_integrator.h"
+#include "spinner/diagrams/simulator/explicit_euler_integrator.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "diagrams/simulator/fixed_step_integrator.h"
+#include "spinner/diagrams/simulator/fixed_step_integrator.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -10,7 +10,7 @@
 
 #include <Eigen/Core>
 
-#include "diagrams/simulator/integrator.h"
+#include "spinner/diagrams/simulator/integrator.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "diagrams/simulator/integrator.h"
+#include "spinner/diagrams/simulator/integrator.h"
 
 #include <algorithm>
 #include <cmath>

@@ -23,8 +23,8 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/context.h"
-#include "systems/framework/system.h"
+#include "spinner/systems/framework/context.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
 

@@ -1,12 +1,12 @@
-#include "diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
 
 #include <cmath>
 #include <stdexcept>
 
-#include "diagrams/simulator/arkode_integrator.h"
-#include "diagrams/simulator/cvode_integrator.h"
-#include "diagrams/simulator/explicit_euler_integrator.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/arkode_integrator.h"
+#include "spinner/diagrams/simulator/cvode_integrator.h"
+#include "spinner/diagrams/simulator/explicit_euler_integrator.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
 
 namespace spinner::systems {
 

@@ -27,8 +27,8 @@
 
 #include <Eigen/Core>
 
-#include "diagrams/simulator/integrator.h"
-#include "systems/framework/context.h"
+#include "spinner/diagrams/simulator/integrator.h"
+#include "spinner/systems/framework/context.h"
 
 namespace spinner::systems {
 

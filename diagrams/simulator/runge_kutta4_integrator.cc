@@ -1,4 +1,4 @@
-#include "diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
 
 namespace spinner::systems {
 

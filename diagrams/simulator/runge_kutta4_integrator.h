@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-#include "diagrams/simulator/fixed_step_integrator.h"
+#include "spinner/diagrams/simulator/fixed_step_integrator.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "diagrams/simulator/simulator.h"
+#include "spinner/diagrams/simulator/simulator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
 
 namespace spinner::systems {
 namespace {

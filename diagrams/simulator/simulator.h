@@ -41,10 +41,10 @@
 #include <memory>
 #include <vector>
 
-#include "diagrams/simulator/integrator.h"
-#include "systems/framework/context.h"
-#include "systems/framework/leaf_system.h"
-#include "systems/framework/system.h"
+#include "spinner/diagrams/simulator/integrator.h"
+#include "spinner/systems/framework/context.h"
+#include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
 

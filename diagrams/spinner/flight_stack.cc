@@ -1,10 +1,10 @@
-#include "diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
 
 #include <stdexcept>
 #include <utility>
 
-#include "systems/primitives/constant.h"
-#include "systems/primitives/pass_through.h"
+#include "spinner/systems/primitives/constant.h"
+#include "spinner/systems/primitives/pass_through.h"
 
 namespace spinner::diagrams {
 

@@ -31,16 +31,16 @@
 
 #include <memory>
 
-#include "diagrams/diagram_builder.h"
-#include "physics/spinner_params.h"
-#include "systems/controllers/disturbance_observer.h"
-#include "systems/controllers/indi.h"
-#include "systems/controllers/nmpc.h"
-#include "systems/controllers/thrust_to_rpm.h"
-#include "systems/estimators/lidar_inertial_odometry.h"
-#include "systems/planning/flatness.h"
-#include "systems/planning/trajectory.h"
-#include "systems/planning/trajectory_source.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/systems/controllers/disturbance_observer.h"
+#include "spinner/systems/controllers/indi.h"
+#include "spinner/systems/controllers/nmpc.h"
+#include "spinner/systems/controllers/thrust_to_rpm.h"
+#include "spinner/systems/estimators/lidar_inertial_odometry.h"
+#include "spinner/systems/planning/flatness.h"
+#include "spinner/systems/planning/trajectory.h"
+#include "spinner/systems/planning/trajectory_source.h"
 
 namespace spinner::diagrams {
 

@@ -1,4 +1,4 @@
-#include "diagrams/spinner/hardware_vehicle.h"
+#include "spinner/diagrams/spinner/hardware_vehicle.h"
 
 #include <stdexcept>
 #include <utility>

@@ -22,13 +22,13 @@
 
 #include <memory>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/spinner/flight_stack.h"
-#include "systems/hardware/fcu_blocks.h"
-#include "systems/hardware/fcu_odometry_sink.h"
-#include "systems/hardware/livox_sources.h"
-#include "systems/hardware/mavlink_link.h"
-#include "systems/hardware/udp_transport.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/systems/hardware/fcu_blocks.h"
+#include "spinner/systems/hardware/fcu_odometry_sink.h"
+#include "spinner/systems/hardware/livox_sources.h"
+#include "spinner/systems/hardware/mavlink_link.h"
+#include "spinner/systems/hardware/udp_transport.h"
 
 namespace spinner::diagrams {
 

@@ -1,4 +1,4 @@
-#include "diagrams/spinner/simulated_vehicle.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
 
 #include <stdexcept>
 

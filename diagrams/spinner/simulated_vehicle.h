@@ -25,17 +25,17 @@
 
 #include <cstdint>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/spinner/flight_stack.h"
-#include "physics/spinner_params.h"
-#include "physics/spinner_plant.h"
-#include "physics/wind_field.h"
-#include "physics/scene.h"
-#include "systems/estimators/lidar_inertial_odometry.h"
-#include "systems/sensors/imu.h"
-#include "systems/sensors/lidar.h"
-#include "systems/sensors/rpm_sensor.h"
-#include "systems/sensors/state_sensor.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/physics/wind_field.h"
+#include "spinner/physics/scene.h"
+#include "spinner/systems/estimators/lidar_inertial_odometry.h"
+#include "spinner/systems/sensors/imu.h"
+#include "spinner/systems/sensors/lidar.h"
+#include "spinner/systems/sensors/rpm_sensor.h"
+#include "spinner/systems/sensors/state_sensor.h"
 
 namespace spinner::diagrams {
 

@@ -162,12 +162,12 @@ void EmulatorRunner::Sample() {
   next_sample_ = static_cast<long long>(std::floor(x.t * e_.csv_rate_hz + 1e-6)) + 1;
 }
 
-void EmulatorRunner::Finish(Results* results, const std::filesystem::path& out) {
+void EmulatorRunner::Finish(study::Results* results, const std::filesystem::path& out) {
   if (armed_ && (log_.samples().empty() || log_.samples().back().t < time())) Sample();
   // Every lockstep step is a command's; in real time the wait for the silence is not flown.
   const double t_end = reason_ == "command_silence" && !e_.lockstep ? std::min(time(), last_command_t_) : time();
   const HoverMetrics m = log_.Evaluate(e_.start, 0.0, t_end);
-  Results& r = *results;
+  study::Results& r = *results;
   const double wall = armed_ ? Now() - wall0_ : 0.0;
   r.Set("end_reason", reason_);
   r.Set("mode", e_.lockstep ? "lockstep" : (e_.realtime ? "realtime" : "free_running"));
@@ -229,7 +229,7 @@ void EmulatorRunner::Finish(Results* results, const std::filesystem::path& out) 
   r.Set("silence.applied", silenced_);
   if (e_.lockstep) r.Set("lockstep.steps", steps_);
   r.Set("realtime.lag_ms.max", lag_.max_ms());
-  r.Set("realtime.lag_ms.p99", lag_.Percentile(0.99));
+  r.Set("realtime.lag_ms.p99", lag_.study::Percentile(0.99));
   r.Set("realtime.lag_ms.mean", lag_.mean_ms());
   r.Set("realtime.lag_ms.samples", lag_.count());
   r.Set("realtime.speed", wall > 0.0 ? time() / wall : 0.0);

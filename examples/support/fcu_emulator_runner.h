@@ -34,13 +34,13 @@
 
 #include <Eigen/Core>
 
-#include "diagrams/diagram.h"
-#include "diagrams/simulator/simulator.h"
-#include "diagrams/spinner/simulated_vehicle.h"
+#include "spinner/diagrams/diagram.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
 #include "examples/support/fcu_emulator_truth.h"
-#include "examples/support/results.h"
-#include "systems/hardware/fcu_emulator_blocks.h"
-#include "systems/hardware/udp_transport.h"
+#include "spinner/study/results.h"
+#include "spinner/systems/hardware/fcu_emulator_blocks.h"
+#include "spinner/systems/hardware/udp_transport.h"
 
 namespace spinner::examples {
 
@@ -88,7 +88,7 @@ class EmulatorRunner {
   void RunClocked();
   void RunLockstep();
   /// Sets the results' keys (see examples/fcu_emulator.cc) and writes out/fcu_emulator.csv.
-  void Finish(Results* results, const std::filesystem::path& out);
+  void Finish(study::Results* results, const std::filesystem::path& out);
   /// "duration", "signal", "command_silence" or "arm_timeout".
   const std::string& reason() const { return reason_; }
 

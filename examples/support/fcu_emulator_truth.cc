@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "examples/support/csv_writer.h"
+#include "spinner/study/csv_writer.h"
 
 namespace spinner::examples {
 namespace {
@@ -62,7 +62,7 @@ HoverMetrics TruthLog::Evaluate(const Eigen::Vector3d& p0, double t0, double t1,
 }
 
 void TruthLog::WriteCsv(const std::filesystem::path& file, const Eigen::Vector3d& p0) const {
-  CsvWriter csv(file, {"t", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "tilt_rad", "yaw_rate_rad_s", "error_m",
+  study::CsvWriter csv(file, {"t", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "tilt_rad", "yaw_rate_rad_s", "error_m",
                        "rpm0", "rpm1", "rpm2", "rpm_cmd0", "rpm_cmd1", "rpm_cmd2", "failsafe"});
   for (const TruthSample& s : samples_) {
     const Angles a = AnglesOf(s.q_WB);

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "physics/scene_generators.h"
-#include "systems/estimators/lio_filter.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/systems/estimators/lio_filter.h"
 
 namespace spinner::examples {
 namespace {
@@ -71,7 +71,7 @@ sensors:
 )";
 
 template <int N>
-Eigen::Matrix<double, N, 1> Fixed(const Config& c, const std::string& key) {
+Eigen::Matrix<double, N, 1> Fixed(const study::Config& c, const std::string& key) {
   const std::vector<double> v = c.GetDoubles(key);
   if (static_cast<int>(v.size()) != N) c.ThrowInvalid(key, "needs " + std::to_string(N) + " values");
   Eigen::Matrix<double, N, 1> out;
@@ -79,7 +79,7 @@ Eigen::Matrix<double, N, 1> Fixed(const Config& c, const std::string& key) {
   return out;
 }
 
-int WholeNumber(const Config& c, const std::string& key) {
+int WholeNumber(const study::Config& c, const std::string& key) {
   const double v = c.GetDouble(key);
   if (!(v >= 1.0) || v != static_cast<double>(static_cast<int>(v)))
     c.ThrowInvalid(key, "must be a whole number >= 1");
@@ -87,7 +87,7 @@ int WholeNumber(const Config& c, const std::string& key) {
 }
 
 // A block's "Params: <field> ..." message mapped to the key under `prefix`, if it names one.
-[[noreturn]] void Rethrow(const Config& c, const std::string& prefix, const std::invalid_argument& e) {
+[[noreturn]] void Rethrow(const study::Config& c, const std::string& prefix, const std::invalid_argument& e) {
   const std::string what = e.what();
   size_t start = what.find(": ");
   if (start != std::string::npos) {
@@ -116,7 +116,7 @@ std::string FlightConfigYaml(std::string_view estimator, bool real_time) {
   return yaml;
 }
 
-diagrams::FlightStackParams LoadFlightStackParams(const Config& c,
+diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
                                                   const physics::SpinnerParams& vehicle) {
   diagrams::FlightStackParams gains;
   systems::NmpcParams& n = gains.nmpc;
@@ -187,7 +187,7 @@ diagrams::FlightStackParams LoadFlightStackParams(const Config& c,
   return p;
 }
 
-systems::StateSensorParams LoadStateSensorParams(const Config& c) {
+systems::StateSensorParams LoadStateSensorParams(const study::Config& c) {
   systems::StateSensorParams p;
   p.rate_hz = c.GetDouble("sensors.state.rate_hz");
   p.sigma_position_m = c.GetDouble("sensors.state.sigma_position_m");
@@ -217,7 +217,7 @@ void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, 
   stack->lio.initial_state = x0;
 }
 
-physics::Scene LoadLioScene(const Config& c) {
+physics::Scene LoadLioScene(const study::Config& c) {
   const std::string name = c.GetString("lio_scene.name");
   const Eigen::Vector3d origin = Fixed<3>(c, "lio_scene.origin_m");
   std::vector<physics::TriangleMesh> meshes;

@@ -25,12 +25,12 @@
 
 #include <string_view>
 
-#include "diagrams/spinner/flight_stack.h"
-#include "diagrams/spinner/simulated_vehicle.h"
-#include "examples/support/config.h"
-#include "physics/scene.h"
-#include "physics/spinner_params.h"
-#include "systems/sensors/state_sensor.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/study/config.h"
+#include "spinner/physics/scene.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/systems/sensors/state_sensor.h"
 
 namespace spinner::examples {
 
@@ -42,12 +42,12 @@ std::string FlightConfigYaml(std::string_view estimator, bool real_time);
 
 /// controller.* over the vehicle's fields (diagrams::FlightStackParamsFor).
 /// @throws ConfigError naming the key.
-diagrams::FlightStackParams LoadFlightStackParams(const Config& config,
+diagrams::FlightStackParams LoadFlightStackParams(const study::Config& config,
                                                   const physics::SpinnerParams& vehicle);
 
 /// The world a study without its own scene flies in with estimator = lio: lio_scene.name's
 /// default scene, moved so that lio_scene.origin_m is the study's origin.
-physics::Scene LoadLioScene(const Config& config);
+physics::Scene LoadLioScene(const study::Config& config);
 
 /// For a flight with the stack's own LIO (stack->estimator == kLio; otherwise nothing changes):
 /// the vehicle gets `scene` (its LiDAR and the LiDAR's IMU), the LIO its mounts
@@ -57,6 +57,6 @@ void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, 
                       diagrams::SimulatedVehicleParams* vehicle, diagrams::FlightStackParams* stack);
 
 /// sensors.state.*. @throws ConfigError naming the key.
-systems::StateSensorParams LoadStateSensorParams(const Config& config);
+systems::StateSensorParams LoadStateSensorParams(const study::Config& config);
 
 }  // namespace spinner::examples

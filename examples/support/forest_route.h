@@ -35,9 +35,9 @@
 
 #include <Eigen/Core>
 
-#include "physics/scene.h"
-#include "physics/scene_generators.h"
-#include "systems/planning/grid_planner.h"
+#include "spinner/physics/scene.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/systems/planning/grid_planner.h"
 
 namespace spinner::examples {
 

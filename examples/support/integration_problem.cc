@@ -11,13 +11,13 @@
 
 #include <Eigen/Geometry>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
 #include "examples/support/spinner_hover.h"
-#include "physics/mass_spring_damper.h"
-#include "physics/simbody_plant.h"
-#include "physics/spinner_plant.h"
+#include "spinner/physics/mass_spring_damper.h"
+#include "spinner/physics/simbody_plant.h"
+#include "spinner/physics/spinner_plant.h"
 
 namespace spinner::examples {
 

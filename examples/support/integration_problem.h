@@ -44,12 +44,12 @@
 
 #include <Eigen/Core>
 
-#include "physics/multibody_spec.h"
-#include "physics/simbody_native_run.h"
-#include "physics/spinner_params.h"
-#include "systems/controllers/hover_controller.h"
-#include "systems/framework/context.h"
-#include "systems/framework/system.h"
+#include "spinner/physics/multibody_spec.h"
+#include "spinner/physics/simbody_native_run.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/systems/controllers/hover_controller.h"
+#include "spinner/systems/framework/context.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::examples {
 

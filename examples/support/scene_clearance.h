@@ -28,7 +28,7 @@
 
 #include <Eigen/Core>
 
-#include "physics/scene.h"
+#include "spinner/physics/scene.h"
 
 namespace spinner::examples {
 

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "systems/primitives/constant.h"
+#include "spinner/systems/primitives/constant.h"
 
 namespace spinner::examples {
 

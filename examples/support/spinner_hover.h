@@ -19,11 +19,11 @@
 
 #include <Eigen/Core>
 
-#include "diagrams/diagram.h"
-#include "diagrams/diagram_builder.h"
-#include "physics/spinner_params.h"
-#include "physics/spinner_plant.h"
-#include "systems/controllers/hover_controller.h"
+#include "spinner/diagrams/diagram.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/controllers/hover_controller.h"
 
 namespace spinner::examples {
 

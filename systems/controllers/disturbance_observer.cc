@@ -1,4 +1,4 @@
-#include "systems/controllers/disturbance_observer.h"
+#include "spinner/systems/controllers/disturbance_observer.h"
 
 #include <cmath>
 #include <sstream>
@@ -6,7 +6,7 @@
 
 #include <Eigen/Geometry>
 
-#include "systems/framework/state.h"
+#include "spinner/systems/framework/state.h"
 
 namespace spinner::systems {
 

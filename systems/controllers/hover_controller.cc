@@ -1,4 +1,4 @@
-#include "systems/controllers/hover_controller.h"
+#include "spinner/systems/controllers/hover_controller.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "systems/controllers/indi.h"
+#include "spinner/systems/controllers/indi.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <Eigen/LU>
 
-#include "systems/framework/state.h"
+#include "spinner/systems/framework/state.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "systems/controllers/nmpc.h"
+#include "spinner/systems/controllers/nmpc.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,9 +8,9 @@
 
 #include <Eigen/LU>
 
-#include "optimization/least_squares_shooting.h"
-#include "systems/framework/state.h"
-#include "systems/planning/reference.h"
+#include "spinner/optimization/least_squares_shooting.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/planning/reference.h"
 
 namespace spinner::systems {
 

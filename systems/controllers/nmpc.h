@@ -49,8 +49,8 @@
 
 #include <Eigen/Core>
 
-#include "systems/controllers/nmpc_model.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/controllers/nmpc_model.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 

@@ -47,7 +47,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "systems/controllers/attitude_error.h"
+#include "spinner/systems/controllers/attitude_error.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "systems/controllers/thrust_to_rpm.h"
+#include "spinner/systems/controllers/thrust_to_rpm.h"
 
 #include <algorithm>
 #include <cmath>

@@ -11,7 +11,7 @@
 /// @endcode
 /// A non-finite thrust gives min_rpm for that rotor (never NaN).
 
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 

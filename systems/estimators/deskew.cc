@@ -1,4 +1,4 @@
-#include "systems/estimators/deskew.h"
+#include "spinner/systems/estimators/deskew.h"
 
 #include <algorithm>
 #include <cmath>

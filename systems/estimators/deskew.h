@@ -25,8 +25,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "systems/estimators/imu_propagation.h"
-#include "systems/sensors/point_cloud.h"
+#include "spinner/systems/estimators/imu_propagation.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems::estimators {
 

@@ -1,4 +1,4 @@
-#include "systems/estimators/imu_propagation.h"
+#include "spinner/systems/estimators/imu_propagation.h"
 
 #include <algorithm>
 #include <cmath>

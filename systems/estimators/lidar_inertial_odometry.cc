@@ -1,12 +1,12 @@
-#include "systems/estimators/lidar_inertial_odometry.h"
+#include "spinner/systems/estimators/lidar_inertial_odometry.h"
 
 #include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
-#include "systems/framework/state.h"
-#include "systems/sensors/point_cloud.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems::estimators {
 namespace {

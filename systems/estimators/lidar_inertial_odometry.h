@@ -36,8 +36,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "systems/estimators/lio_filter.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/estimators/lio_filter.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems::estimators {
 

@@ -1,4 +1,4 @@
-#include "systems/estimators/lio_filter.h"
+#include "spinner/systems/estimators/lio_filter.h"
 
 #include <chrono>
 #include <cmath>

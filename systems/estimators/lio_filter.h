@@ -63,12 +63,12 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "systems/estimators/deskew.h"
-#include "systems/estimators/imu_propagation.h"
-#include "systems/estimators/plane_fit.h"
-#include "systems/estimators/voxel_downsample.h"
-#include "systems/estimators/voxel_map.h"
-#include "systems/sensors/point_cloud.h"
+#include "spinner/systems/estimators/deskew.h"
+#include "spinner/systems/estimators/imu_propagation.h"
+#include "spinner/systems/estimators/plane_fit.h"
+#include "spinner/systems/estimators/voxel_downsample.h"
+#include "spinner/systems/estimators/voxel_map.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems::estimators {
 

@@ -1,4 +1,4 @@
-#include "systems/estimators/plane_fit.h"
+#include "spinner/systems/estimators/plane_fit.h"
 
 #include <algorithm>
 #include <cmath>

@@ -32,7 +32,7 @@
 
 #include <Eigen/Core>
 
-#include "systems/estimators/voxel_map.h"
+#include "spinner/systems/estimators/voxel_map.h"
 
 namespace spinner::systems::estimators {
 

@@ -1,4 +1,4 @@
-#include "systems/estimators/voxel_downsample.h"
+#include "spinner/systems/estimators/voxel_downsample.h"
 
 #include <algorithm>
 #include <cmath>

@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-#include "systems/sensors/point_cloud.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems::estimators {
 

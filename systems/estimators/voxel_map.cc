@@ -1,4 +1,4 @@
-#include "systems/estimators/voxel_map.h"
+#include "spinner/systems/estimators/voxel_map.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "systems/framework/abstract_value.h"
+#include "spinner/systems/framework/abstract_value.h"
 
 #include <cxxabi.h>
 

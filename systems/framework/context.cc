@@ -1,6 +1,6 @@
-#include "systems/framework/context.h"
+#include "spinner/systems/framework/context.h"
 
-#include "systems/framework/system.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
 

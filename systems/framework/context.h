@@ -23,9 +23,9 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/abstract_value.h"
-#include "systems/framework/continuous_state.h"
-#include "systems/framework/state.h"
+#include "spinner/systems/framework/abstract_value.h"
+#include "spinner/systems/framework/continuous_state.h"
+#include "spinner/systems/framework/state.h"
 
 namespace spinner::systems {
 

@@ -1,9 +1,9 @@
-#include "systems/framework/input_port.h"
+#include "spinner/systems/framework/input_port.h"
 
 #include <stdexcept>
 
-#include "systems/framework/output_port.h"
-#include "systems/framework/system.h"
+#include "spinner/systems/framework/output_port.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
 InputPort::InputPort(const System* system, int index, std::string name, PortDataType type,

@@ -10,9 +10,9 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/abstract_value.h"
-#include "systems/framework/context.h"
-#include "systems/framework/port_data_type.h"
+#include "spinner/systems/framework/abstract_value.h"
+#include "spinner/systems/framework/context.h"
+#include "spinner/systems/framework/port_data_type.h"
 
 namespace spinner::systems {
 
@@ -96,4 +96,4 @@ class InputPort {
 }  // namespace spinner::systems
 
 // InputPort::EvalSource needs OutputPort's definition.
-#include "systems/framework/output_port.h"  // IWYU pragma: keep
+#include "spinner/systems/framework/output_port.h"  // IWYU pragma: keep

@@ -1,4 +1,4 @@
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 #include <cmath>
 #include <sstream>

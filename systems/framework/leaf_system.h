@@ -30,9 +30,9 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/event.h"
-#include "systems/framework/system.h"
-#include "systems/framework/witness_function.h"
+#include "spinner/systems/framework/event.h"
+#include "spinner/systems/framework/system.h"
+#include "spinner/systems/framework/witness_function.h"
 
 namespace spinner::systems {
 

@@ -1,8 +1,8 @@
-#include "systems/framework/output_port.h"
+#include "spinner/systems/framework/output_port.h"
 
 #include <stdexcept>
 
-#include "systems/framework/system.h"
+#include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
 OutputPort::OutputPort(const System* system, int index, std::string name, PortDataType type,

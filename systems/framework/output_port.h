@@ -11,10 +11,10 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/abstract_value.h"
-#include "systems/framework/context.h"
-#include "systems/framework/input_port.h"
-#include "systems/framework/port_data_type.h"
+#include "spinner/systems/framework/abstract_value.h"
+#include "spinner/systems/framework/context.h"
+#include "spinner/systems/framework/input_port.h"
+#include "spinner/systems/framework/port_data_type.h"
 
 namespace spinner::systems {
 

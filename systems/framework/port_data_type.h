@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "systems/framework/abstract_value.h"
+#include "spinner/systems/framework/abstract_value.h"
 
 namespace spinner::systems {
 

@@ -10,8 +10,8 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/abstract_value.h"
-#include "systems/framework/continuous_state.h"
+#include "spinner/systems/framework/abstract_value.h"
+#include "spinner/systems/framework/continuous_state.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "systems/framework/system.h"
+#include "spinner/systems/framework/system.h"
 
 #include <cmath>
 #include <sstream>

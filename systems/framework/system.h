@@ -12,10 +12,10 @@
 #include <string_view>
 #include <vector>
 
-#include "systems/framework/context.h"
-#include "systems/framework/continuous_state.h"
-#include "systems/framework/input_port.h"
-#include "systems/framework/output_port.h"
+#include "spinner/systems/framework/context.h"
+#include "spinner/systems/framework/continuous_state.h"
+#include "spinner/systems/framework/input_port.h"
+#include "spinner/systems/framework/output_port.h"
 
 namespace spinner::systems {
 

@@ -10,7 +10,7 @@
 #include <functional>
 #include <string>
 
-#include "systems/framework/event.h"
+#include "spinner/systems/framework/event.h"
 
 namespace spinner::systems {
 

@@ -40,8 +40,8 @@
 #include <cstdint>
 #include <memory>
 
-#include "systems/framework/leaf_system.h"
-#include "systems/hardware/mavlink_link.h"
+#include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/hardware/mavlink_link.h"
 
 namespace spinner::systems::hardware {
 

@@ -1,4 +1,4 @@
-#include "systems/hardware/fcu_emulator_blocks.h"
+#include "spinner/systems/hardware/fcu_emulator_blocks.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <string>
 #include <utility>
 
-#include "systems/framework/state.h"
-#include "systems/hardware/parameter_checks.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/hardware/parameter_checks.h"
 
 namespace spinner::systems::hardware {
 namespace {

@@ -68,11 +68,11 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/leaf_system.h"
-#include "systems/hardware/byte_transport.h"
-#include "systems/hardware/livox_packet_writer.h"
-#include "systems/hardware/mavlink_link.h"
-#include "systems/sensors/point_cloud.h"
+#include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/hardware/byte_transport.h"
+#include "spinner/systems/hardware/livox_packet_writer.h"
+#include "spinner/systems/hardware/mavlink_link.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems::hardware {
 

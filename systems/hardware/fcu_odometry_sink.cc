@@ -1,4 +1,4 @@
-#include "systems/hardware/fcu_odometry_sink.h"
+#include "spinner/systems/hardware/fcu_odometry_sink.h"
 
 #include <cmath>
 #include <limits>

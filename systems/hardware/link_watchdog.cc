@@ -1,12 +1,12 @@
-#include "systems/hardware/link_watchdog.h"
+#include "spinner/systems/hardware/link_watchdog.h"
 
 #include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
-#include "systems/framework/state.h"
-#include "systems/hardware/fcu_blocks.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/hardware/fcu_blocks.h"
 
 namespace spinner::systems::hardware {
 

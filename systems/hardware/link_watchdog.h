@@ -16,7 +16,7 @@
 
 #include <functional>
 
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems::hardware {
 

@@ -1,4 +1,4 @@
-#include "systems/hardware/livox_packet_writer.h"
+#include "spinner/systems/hardware/livox_packet_writer.h"
 
 #include <cmath>
 #include <limits>

@@ -46,9 +46,9 @@
 
 #include <Eigen/Core>
 
-#include "systems/hardware/byte_transport.h"
-#include "systems/hardware/livox_packets.h"
-#include "systems/sensors/point_cloud.h"
+#include "spinner/systems/hardware/byte_transport.h"
+#include "spinner/systems/hardware/livox_packets.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems::hardware {
 

@@ -1,4 +1,4 @@
-#include "systems/hardware/livox_packets.h"
+#include "spinner/systems/hardware/livox_packets.h"
 
 #include <algorithm>
 #include <array>

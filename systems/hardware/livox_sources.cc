@@ -1,4 +1,4 @@
-#include "systems/hardware/livox_sources.h"
+#include "spinner/systems/hardware/livox_sources.h"
 
 #include <cmath>
 #include <sstream>
@@ -6,8 +6,8 @@
 #include <string>
 #include <utility>
 
-#include "systems/framework/state.h"
-#include "systems/hardware/parameter_checks.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/hardware/parameter_checks.h"
 
 namespace spinner::systems::hardware {
 namespace {

@@ -59,10 +59,10 @@
 #include <memory>
 #include <vector>
 
-#include "systems/framework/leaf_system.h"
-#include "systems/hardware/byte_transport.h"
-#include "systems/hardware/livox_packets.h"
-#include "systems/sensors/point_cloud.h"
+#include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/hardware/byte_transport.h"
+#include "spinner/systems/hardware/livox_packets.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems::hardware {
 

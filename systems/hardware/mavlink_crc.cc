@@ -1,4 +1,4 @@
-#include "systems/hardware/mavlink_crc.h"
+#include "spinner/systems/hardware/mavlink_crc.h"
 
 namespace spinner::systems::hardware {
 

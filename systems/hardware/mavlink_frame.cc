@@ -1,4 +1,4 @@
-#include "systems/hardware/mavlink_frame.h"
+#include "spinner/systems/hardware/mavlink_frame.h"
 
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "systems/hardware/mavlink_crc.h"
+#include "spinner/systems/hardware/mavlink_crc.h"
 
 namespace spinner::systems::hardware {
 

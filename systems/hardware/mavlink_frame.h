@@ -70,7 +70,7 @@
 #include <memory>
 #include <vector>
 
-#include "systems/hardware/mavlink_messages.h"
+#include "spinner/systems/hardware/mavlink_messages.h"
 
 namespace spinner::systems::hardware {
 

@@ -1,4 +1,4 @@
-#include "systems/hardware/mavlink_link.h"
+#include "spinner/systems/hardware/mavlink_link.h"
 
 #include <stdexcept>
 #include <string>

@@ -26,9 +26,9 @@
 #include <memory>
 #include <optional>
 
-#include "systems/hardware/byte_transport.h"
-#include "systems/hardware/mavlink_frame.h"
-#include "systems/hardware/mavlink_messages.h"
+#include "spinner/systems/hardware/byte_transport.h"
+#include "spinner/systems/hardware/mavlink_frame.h"
+#include "spinner/systems/hardware/mavlink_messages.h"
 
 namespace spinner::systems::hardware {
 

@@ -1,4 +1,4 @@
-#include "systems/hardware/mavlink_messages.h"
+#include "spinner/systems/hardware/mavlink_messages.h"
 
 #include <cstring>
 

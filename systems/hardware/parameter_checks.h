@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "systems/hardware/mavlink_link.h"
+#include "spinner/systems/hardware/mavlink_link.h"
 
 namespace spinner::systems::hardware::internal {
 

@@ -1,4 +1,4 @@
-#include "systems/hardware/serial_transport.h"
+#include "spinner/systems/hardware/serial_transport.h"
 
 #include <fcntl.h>
 #include <termios.h>

@@ -33,7 +33,7 @@
 #include <cstdint>
 #include <string>
 
-#include "systems/hardware/byte_transport.h"
+#include "spinner/systems/hardware/byte_transport.h"
 
 namespace spinner::systems::hardware {
 

@@ -1,4 +1,4 @@
-#include "systems/hardware/udp_transport.h"
+#include "spinner/systems/hardware/udp_transport.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>

@@ -1,4 +1,4 @@
-#include "systems/planning/flatness.h"
+#include "spinner/systems/planning/flatness.h"
 
 #include <cmath>
 #include <sstream>

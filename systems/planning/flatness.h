@@ -40,8 +40,8 @@
 /// Snap is not used: the angular acceleration reference would need it, but the NMPC derives
 /// its own from its model.
 
-#include "systems/planning/reference.h"
-#include "systems/planning/trajectory.h"
+#include "spinner/systems/planning/reference.h"
+#include "spinner/systems/planning/trajectory.h"
 
 namespace spinner::systems::planning {
 

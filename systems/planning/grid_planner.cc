@@ -1,4 +1,4 @@
-#include "systems/planning/grid_planner.h"
+#include "spinner/systems/planning/grid_planner.h"
 
 #include <algorithm>
 #include <cmath>

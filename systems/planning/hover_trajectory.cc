@@ -1,4 +1,4 @@
-#include "systems/planning/hover_trajectory.h"
+#include "spinner/systems/planning/hover_trajectory.h"
 
 #include <cmath>
 #include <sstream>

@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-#include "systems/planning/trajectory.h"
+#include "spinner/systems/planning/trajectory.h"
 
 namespace spinner::systems::planning {
 

@@ -1,4 +1,4 @@
-#include "systems/planning/lemniscate.h"
+#include "spinner/systems/planning/lemniscate.h"
 
 #include <cmath>
 #include <sstream>

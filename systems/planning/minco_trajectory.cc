@@ -1,4 +1,4 @@
-#include "systems/planning/minco_trajectory.h"
+#include "spinner/systems/planning/minco_trajectory.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -29,9 +29,9 @@
 
 #include <Eigen/Core>
 
-#include "optimization/minco.h"
-#include "optimization/time_allocation.h"
-#include "systems/planning/trajectory.h"
+#include "spinner/optimization/minco.h"
+#include "spinner/optimization/time_allocation.h"
+#include "spinner/systems/planning/trajectory.h"
 
 namespace spinner::systems::planning {
 

@@ -1,4 +1,4 @@
-#include "systems/planning/trajectory_source.h"
+#include "spinner/systems/planning/trajectory_source.h"
 
 #include <cmath>
 #include <cstddef>

@@ -24,10 +24,10 @@
 
 #include <memory>
 
-#include "systems/framework/leaf_system.h"
-#include "systems/planning/flatness.h"
-#include "systems/planning/reference.h"
-#include "systems/planning/trajectory.h"
+#include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/planning/flatness.h"
+#include "spinner/systems/planning/reference.h"
+#include "spinner/systems/planning/trajectory.h"
 
 namespace spinner::systems::planning {
 

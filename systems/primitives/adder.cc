@@ -1,10 +1,10 @@
-#include "systems/primitives/adder.h"
+#include "spinner/systems/primitives/adder.h"
 
 #include <stdexcept>
 #include <string>
 #include <utility>
 
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 namespace spinner::systems {
 

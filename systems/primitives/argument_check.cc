@@ -1,4 +1,4 @@
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 #include <cmath>
 #include <sstream>

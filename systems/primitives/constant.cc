@@ -1,9 +1,9 @@
-#include "systems/primitives/constant.h"
+#include "spinner/systems/primitives/constant.h"
 
 #include <stdexcept>
 #include <string>
 
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "systems/primitives/demux.h"
+#include "spinner/systems/primitives/demux.h"
 
 #include <stdexcept>
 #include <string>

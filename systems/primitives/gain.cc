@@ -1,10 +1,10 @@
-#include "systems/primitives/gain.h"
+#include "spinner/systems/primitives/gain.h"
 
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 namespace spinner::systems {
 

@@ -1,9 +1,9 @@
-#include "systems/primitives/integrator_block.h"
+#include "spinner/systems/primitives/integrator_block.h"
 
 #include <stdexcept>
 #include <string>
 
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 namespace spinner::systems {
 namespace {

@@ -16,7 +16,7 @@
 
 #include <Eigen/Core>
 
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 

@@ -1,6 +1,6 @@
-#include "systems/primitives/pass_through.h"
+#include "spinner/systems/primitives/pass_through.h"
 
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 namespace spinner::systems {
 

@@ -1,4 +1,4 @@
-#include "systems/primitives/vector_log.h"
+#include "spinner/systems/primitives/vector_log.h"
 
 #include <cerrno>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 namespace spinner::systems {
 

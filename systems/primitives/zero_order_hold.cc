@@ -1,11 +1,11 @@
-#include "systems/primitives/zero_order_hold.h"
+#include "spinner/systems/primitives/zero_order_hold.h"
 
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include "systems/framework/state.h"
-#include "systems/primitives/argument_check.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/primitives/argument_check.h"
 
 namespace spinner::systems {
 

@@ -4,5 +4,4 @@ spinner_library(NAME spinner_systems_sensors
   SOURCES noise.cc worker_pool.cc prescribed_spin.cc lidar.cc imu.cc rpm_sensor.cc state_sensor.cc sphere_grid.cc
           fov_metrics.cc
   DEPS spinner_systems_framework spinner_physics)
-find_package(Threads REQUIRED)
 target_link_libraries(spinner_systems_sensors PRIVATE Threads::Threads)

@@ -1,11 +1,11 @@
-#include "systems/sensors/fov_metrics.h"
+#include "spinner/systems/sensors/fov_metrics.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
-#include "systems/sensors/lidar.h"
+#include "spinner/systems/sensors/lidar.h"
 
 namespace spinner::systems {
 namespace {

@@ -24,7 +24,7 @@
 
 #include <Eigen/Core>
 
-#include "systems/sensors/sphere_grid.h"
+#include "spinner/systems/sensors/sphere_grid.h"
 
 namespace spinner::systems {
 

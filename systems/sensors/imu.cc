@@ -1,4 +1,4 @@
-#include "systems/sensors/imu.h"
+#include "spinner/systems/sensors/imu.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "systems/framework/state.h"
-#include "systems/sensors/noise.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/sensors/noise.h"
 
 namespace spinner::systems {
 namespace {

@@ -38,7 +38,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 

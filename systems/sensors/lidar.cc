@@ -1,4 +1,4 @@
-#include "systems/sensors/lidar.h"
+#include "spinner/systems/sensors/lidar.h"
 
 #include <algorithm>
 #include <atomic>
@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "systems/framework/state.h"
-#include "systems/sensors/noise.h"
-#include "systems/sensors/worker_pool.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/sensors/noise.h"
+#include "spinner/systems/sensors/worker_pool.h"
 
 namespace spinner::systems {
 namespace {

@@ -91,9 +91,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "physics/scene.h"
-#include "systems/framework/leaf_system.h"
-#include "systems/sensors/point_cloud.h"
+#include "spinner/physics/scene.h"
+#include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner::systems {
 

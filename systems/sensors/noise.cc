@@ -1,4 +1,4 @@
-#include "systems/sensors/noise.h"
+#include "spinner/systems/sensors/noise.h"
 
 namespace spinner::systems {
 

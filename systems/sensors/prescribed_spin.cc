@@ -1,4 +1,4 @@
-#include "systems/sensors/prescribed_spin.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
 
 #include <cmath>
 #include <stdexcept>

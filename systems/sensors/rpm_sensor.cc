@@ -1,4 +1,4 @@
-#include "systems/sensors/rpm_sensor.h"
+#include "spinner/systems/sensors/rpm_sensor.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "systems/framework/state.h"
-#include "systems/sensors/noise.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/sensors/noise.h"
 
 namespace spinner::systems {
 namespace {

@@ -19,7 +19,7 @@
 
 #include <cstdint>
 
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 

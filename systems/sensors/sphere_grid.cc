@@ -1,4 +1,4 @@
-#include "systems/sensors/sphere_grid.h"
+#include "spinner/systems/sensors/sphere_grid.h"
 
 #include <algorithm>
 #include <cmath>

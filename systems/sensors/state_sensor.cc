@@ -1,4 +1,4 @@
-#include "systems/sensors/state_sensor.h"
+#include "spinner/systems/sensors/state_sensor.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 
 #include <Eigen/Geometry>
 
-#include "systems/framework/state.h"
-#include "systems/sensors/noise.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/sensors/noise.h"
 
 namespace spinner::systems {
 namespace {

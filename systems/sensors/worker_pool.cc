@@ -1,4 +1,4 @@
-#include "systems/sensors/worker_pool.h"
+#include "spinner/systems/sensors/worker_pool.h"
 
 namespace spinner::systems {
 

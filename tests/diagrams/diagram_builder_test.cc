@@ -1,13 +1,13 @@
 // Every DiagramBuilder validation error, with the message checked for the
 // names of the systems and ports and the sizes or types involved.
-#include "diagrams/diagram_builder.h"
+#include "spinner/diagrams/diagram_builder.h"
 
 #include <functional>
 #include <string>
 
 #include <gtest/gtest.h>
 
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

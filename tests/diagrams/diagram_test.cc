@@ -1,12 +1,12 @@
 // Diagram behaviour: evaluation through connections and exports, context
 // tree, nested diagrams, and unset exported inputs.
-#include "diagrams/diagram.h"
+#include "spinner/diagrams/diagram.h"
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 namespace {

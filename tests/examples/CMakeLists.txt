@@ -37,3 +37,10 @@ spinner_test(NAME examples_fly_test RUN_SERIAL SOURCES fly_test.cc
   DEPS nlohmann_json::nlohmann_json spinner_systems_hardware)
 target_compile_definitions(examples_fly_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_fly_test spinner-fly spinner-fcu-emulator spinner-gust)
+# Install, then build and run examples/downstream against the installed package.
+add_test(NAME examples_downstream_install_and_build
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/downstream_work -DGENERATOR=${CMAKE_GENERATOR}
+          -DCXX=${CMAKE_CXX_COMPILER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/downstream_test.cmake)
+set_tests_properties(examples_downstream_install_and_build PROPERTIES TIMEOUT 600)

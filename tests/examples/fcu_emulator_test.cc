@@ -22,12 +22,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "physics/spinner_params.h"
-#include "physics/spinner_plant.h"
-#include "systems/hardware/livox_packets.h"
-#include "systems/hardware/livox_sources.h"
-#include "systems/hardware/mavlink_link.h"
-#include "systems/hardware/udp_transport.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/hardware/livox_packets.h"
+#include "spinner/systems/hardware/livox_sources.h"
+#include "spinner/systems/hardware/mavlink_link.h"
+#include "spinner/systems/hardware/udp_transport.h"
 #include "tests/test_utilities/child_process.h"
 #include "tests/test_utilities/run_study.h"
 

@@ -15,7 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "systems/hardware/udp_transport.h"
+#include "spinner/systems/hardware/udp_transport.h"
 #include "tests/test_utilities/child_process.h"
 #include "tests/test_utilities/run_study.h"
 

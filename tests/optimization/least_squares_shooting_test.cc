@@ -1,4 +1,4 @@
-#include "optimization/least_squares_shooting.h"
+#include "spinner/optimization/least_squares_shooting.h"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +10,8 @@
 
 #include <Eigen/Dense>
 
-#include "optimization/multiple_shooting.h"
-#include "systems/controllers/nmpc_model.h"
+#include "spinner/optimization/multiple_shooting.h"
+#include "spinner/systems/controllers/nmpc_model.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::optimization {

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "optimization/minco.h"
+#include "spinner/optimization/minco.h"
 #include "tests/test_utilities/allocation_counter.h"
 
 namespace spinner::optimization {

@@ -2,7 +2,7 @@
 // states), an independent dense solve of the same conditions built another way, closed-form
 // single-piece solutions, the cost by quadrature, and optimality against perturbed admissible
 // trajectories through the same waypoints at the same times.
-#include "optimization/minco.h"
+#include "spinner/optimization/minco.h"
 
 #include <cmath>
 #include <random>
@@ -11,7 +11,7 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
-#include "optimization/banded_system.h"
+#include "spinner/optimization/banded_system.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::optimization {

@@ -1,4 +1,4 @@
-#include "optimization/multiple_shooting.h"
+#include "spinner/optimization/multiple_shooting.h"
 
 #include <cmath>
 #include <iostream>

@@ -1,4 +1,4 @@
-#include "optimization/nlp.h"
+#include "spinner/optimization/nlp.h"
 
 #include <cmath>
 #include <limits>

@@ -1,12 +1,12 @@
 // Trapezoidal time allocation against its closed forms, and the limit claims of its header
 // checked on single rest-to-rest MINCO pieces.
-#include "optimization/time_allocation.h"
+#include "spinner/optimization/time_allocation.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "optimization/minco.h"
+#include "spinner/optimization/minco.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::optimization {

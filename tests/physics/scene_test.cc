@@ -1,6 +1,6 @@
 // Scene, its Embree ray caster against analytic geometry and against the
 // brute-force double-precision query, the garage and forest generators, OBJ.
-#include "physics/scene.h"
+#include "spinner/physics/scene.h"
 
 #include <cmath>
 #include <filesystem>
@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "physics/obj_loader.h"
-#include "physics/scene_generators.h"
+#include "spinner/physics/obj_loader.h"
+#include "spinner/physics/scene_generators.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::physics {

@@ -6,8 +6,8 @@
 #include <functional>
 #include <string>
 
-#include "physics/simbody_plant.h"
-#include "physics/simbody_plant_internal.h"
+#include "spinner/physics/simbody_plant.h"
+#include "spinner/physics/simbody_plant_internal.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::physics {

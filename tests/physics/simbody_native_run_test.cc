@@ -1,4 +1,4 @@
-#include "physics/simbody_native_run.h"
+#include "spinner/physics/simbody_native_run.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "physics/simbody_plant.h"
+#include "spinner/physics/simbody_plant.h"
 
 #include <gtest/gtest.h>
 
@@ -11,10 +11,10 @@
 
 #include <Eigen/Cholesky>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/constant.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/constant.h"
 #include "tests/physics/torque_free_body.h"
 #include "tests/test_utilities/expect_message.h"
 

@@ -1,4 +1,4 @@
-#include "physics/spinner_plant.h"
+#include "spinner/physics/spinner_plant.h"
 
 #include <gtest/gtest.h>
 
@@ -10,9 +10,9 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "examples/support/config.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/study/config.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::physics {
@@ -378,8 +378,8 @@ TEST(SpinnerPlantTest, WindBlowsTheVehicleAlongWithTheIdentifiedDrag) {
 
 // --- Bad input ---------------------------------------------------------------------------
 
-examples::Config DefaultConfig() {
-  return examples::Config::FromDefaults(DefaultSpinnerYaml());
+study::Config DefaultConfig() {
+  return study::Config::FromDefaults(DefaultSpinnerYaml());
 }
 
 TEST(SpinnerParamsTest, DefaultsAreThePapersValues) {
@@ -397,33 +397,33 @@ TEST(SpinnerParamsTest, DefaultsAreThePapersValues) {
 }
 
 TEST(SpinnerParamsTest, UnknownKeyIsRejectedNamingIt) {
-  examples::Config c = DefaultConfig();
+  study::Config c = DefaultConfig();
   const std::string e = MessageOf([&] { c.MergeYaml("spinner:\n  airframe:\n    masss_kg: 1.2\n", "bad.yaml"); });
   EXPECT_NE(e.find("spinner.airframe.masss_kg"), std::string::npos) << e;
   // A schema that itself has an extra key (e.g. an edited copy of spinner.yaml).
   const std::string yaml = std::string(DefaultSpinnerYaml()) + "  extra:\n    thing: 1.0\n";
-  const examples::Config edited = examples::Config::FromDefaults(yaml);
+  const study::Config edited = study::Config::FromDefaults(yaml);
   const std::string e2 = MessageOf([&] { LoadSpinnerParams(edited.Sub("spinner")); });
   EXPECT_NE(e2.find("unknown config key 'spinner.extra'"), std::string::npos) << e2;
   const std::string yaml3 = std::string(DefaultSpinnerYaml()) + "    tip_speed: 1.0\n";
   const std::string e3 = MessageOf(
-      [&] { LoadSpinnerParams(examples::Config::FromDefaults(yaml3).Sub("spinner")); });
+      [&] { LoadSpinnerParams(study::Config::FromDefaults(yaml3).Sub("spinner")); });
   EXPECT_NE(e3.find("unknown config key 'spinner.ground.tip_speed'"), std::string::npos) << e3;
 }
 
 TEST(SpinnerParamsTest, NegativeMassIsRejectedNamingIt) {
-  examples::Config c = DefaultConfig();
+  study::Config c = DefaultConfig();
   c.Set("spinner.airframe.mass_kg", "-1.15");
   const std::string e = MessageOf([&] { LoadSpinnerParams(c.Sub("spinner")); });
   EXPECT_NE(e.find("spinner.airframe.mass_kg"), std::string::npos) << e;
   EXPECT_NE(e.find("must be positive"), std::string::npos) << e;
   EXPECT_NE(e.find("--set spinner.airframe.mass_kg=-1.15"), std::string::npos) << e;
-  EXPECT_THROW(LoadSpinnerParams(c.Sub("spinner")), examples::ConfigError);
+  EXPECT_THROW(LoadSpinnerParams(c.Sub("spinner")), study::ConfigError);
 }
 
 TEST(SpinnerParamsTest, NonPositiveDefiniteInertiaIsRejectedNamingIt) {
   for (const char* bad : {"[5.59, 5.77, -6.05]", "[5.59, 0.0, 6.05]", "[1.0, 1.0, 6.05]"}) {
-    examples::Config c = DefaultConfig();
+    study::Config c = DefaultConfig();
     c.Set("spinner.airframe.inertia_g_m2", bad);
     const std::string e = MessageOf([&] { LoadSpinnerParams(c.Sub("spinner")); });
     EXPECT_NE(e.find("spinner.airframe.inertia_g_m2"), std::string::npos) << bad << ": " << e;
@@ -448,7 +448,7 @@ TEST(SpinnerParamsTest, OtherBadValuesAreRejectedNamingThem) {
       {"spinner.rotors.mass_kg", "0.5"},
   };
   for (const auto& [key, value] : cases) {
-    examples::Config c = DefaultConfig();
+    study::Config c = DefaultConfig();
     c.Set(key, value);
     const std::string e = MessageOf([&] { LoadSpinnerParams(c.Sub("spinner")); });
     EXPECT_NE(e.find(key), std::string::npos) << key << "=" << value << ": " << e;

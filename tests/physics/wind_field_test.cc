@@ -1,4 +1,4 @@
-#include "physics/wind_field.h"
+#include "spinner/physics/wind_field.h"
 
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/constant.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/constant.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::physics {

@@ -1,6 +1,6 @@
 // FdNotifier: a readable descriptor wakes the executor's message event, which drains it; no
 // datagram is left unread and the handler runs well before the next periodic event would.
-#include "diagrams/realtime/fd_notifier.h"
+#include "spinner/diagrams/realtime/fd_notifier.h"
 
 #include <sys/socket.h>
 #include <unistd.h>
@@ -12,8 +12,8 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/systems/framework/leaf_system.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

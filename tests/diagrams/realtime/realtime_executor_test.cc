@@ -3,7 +3,7 @@
 // exceptions and signals, and statistics. Timing bounds are generous on
 // purpose: a loaded CI machine must not flake these; counts and ordering are
 // checked exactly.
-#include "diagrams/realtime/realtime_executor.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
 
 #include <signal.h>
 #include <time.h>
@@ -20,8 +20,8 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 namespace {

@@ -11,9 +11,9 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/realtime/realtime_executor.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace {
 std::atomic<bool> g_counting{false};

@@ -8,9 +8,9 @@
 #include <Simbody.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/simulator/cvode_integrator.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/simulator/cvode_integrator.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 namespace {

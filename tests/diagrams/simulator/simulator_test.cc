@@ -1,6 +1,6 @@
 // The Simulator's step loop: integration order against closed forms, event
 // timing and ordering, non-finite values, and statistics.
-#include "diagrams/simulator/simulator.h"
+#include "spinner/diagrams/simulator/simulator.h"
 
 #include <cmath>
 #include <string>
@@ -8,10 +8,10 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/explicit_euler_integrator.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/explicit_euler_integrator.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 namespace {

@@ -14,12 +14,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/arkode_integrator.h"
-#include "diagrams/simulator/cvode_integrator.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/arkode_integrator.h"
+#include "spinner/diagrams/simulator/cvode_integrator.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace {
 std::atomic<bool> g_counting{false};

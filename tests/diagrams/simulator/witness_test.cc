@@ -4,12 +4,12 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/explicit_euler_integrator.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/framework/leaf_system.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/explicit_euler_integrator.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems {
 namespace {

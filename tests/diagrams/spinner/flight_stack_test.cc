@@ -1,5 +1,5 @@
-#include "diagrams/spinner/flight_stack.h"
-#include "diagrams/spinner/simulated_vehicle.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
 
 #include <gtest/gtest.h>
 
@@ -9,14 +9,14 @@
 #include <cstdio>
 #include <memory>
 
-#include "diagrams/diagram.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "physics/spinner_plant.h"
-#include "systems/planning/hover_trajectory.h"
-#include "systems/planning/lemniscate.h"
-#include "systems/planning/minco_trajectory.h"
-#include "systems/primitives/constant.h"
+#include "spinner/diagrams/diagram.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/planning/hover_trajectory.h"
+#include "spinner/systems/planning/lemniscate.h"
+#include "spinner/systems/planning/minco_trajectory.h"
+#include "spinner/systems/primitives/constant.h"
 
 namespace spinner::diagrams {
 namespace {

@@ -11,13 +11,13 @@ namespace {
 
 using ::spinner::testing::MessageOf;
 
-Config Defaults() {
-  return Config::FromDefaults(std::string(physics::DefaultSpinnerYaml()) +
+study::Config Defaults() {
+  return study::Config::FromDefaults(std::string(physics::DefaultSpinnerYaml()) +
                               std::string(FlightConfigYaml()));
 }
 
 TEST(FlightConfigTest, DefaultsAreThePapersAndTheVehiclesFieldsAreFilledIn) {
-  const Config c = Defaults();
+  const study::Config c = Defaults();
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
   const diagrams::FlightStackParams p = LoadFlightStackParams(c, vehicle);
   EXPECT_EQ(p.nmpc.horizon_stages, 20);
@@ -36,7 +36,7 @@ TEST(FlightConfigTest, DefaultsAreThePapersAndTheVehiclesFieldsAreFilledIn) {
 }
 
 TEST(FlightConfigTest, RejectedValuesNameTheirKeys) {
-  Config c = Defaults();
+  study::Config c = Defaults();
   c.Set("controller.nmpc.rate_hz", "-5");
   EXPECT_NE(MessageOf([&] { LoadFlightStackParams(c, physics::DefaultSpinnerParams()); })
                 .find("controller.nmpc.rate_hz"),

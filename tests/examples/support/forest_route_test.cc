@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "examples/support/scene_clearance.h"
-#include "physics/scene_generators.h"
+#include "spinner/physics/scene_generators.h"
 
 namespace spinner::examples {
 namespace {

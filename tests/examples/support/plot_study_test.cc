@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <string>
 
-#include "examples/support/results.h"
-#include "tests/examples/support/temp_dir.h"
+#include "spinner/study/results.h"
+#include "tests/test_utilities/temp_dir.h"
 
 namespace spinner::examples {
 namespace {
@@ -55,21 +55,21 @@ class PlotStudyTest : public ::testing::Test {
 };
 
 TEST_F(PlotStudyTest, XyAndViolinFiguresArePng) {
-  Results r;
-  FigureSpec paths;
+  study::Results r;
+  study::FigureSpec paths;
   paths.file = "paths.png";
   paths.csv = "a.csv";
   paths.kind = "xy";
   paths.y = {"ref_x_m", "ref_y_m", "flown_x_m", "flown_y_m"};
   r.AddFigure(paths);
-  FigureSpec errors;
+  study::FigureSpec errors;
   errors.file = "errors.png";
   errors.csv = "a.csv";
   errors.kind = "violin";
   errors.y = {"trial_1_m", "trial_2_m"};
   errors.title = "Tracking error per trial";
   r.AddFigure(errors);
-  FigureSpec line;  // the default kind still works next to them
+  study::FigureSpec line;  // the default kind still works next to them
   line.file = "line.png";
   line.csv = "a.csv";
   line.y = {"trial_1_m"};

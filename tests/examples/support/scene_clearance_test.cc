@@ -12,7 +12,7 @@
 
 #include <Eigen/Geometry>
 
-#include "physics/scene_generators.h"
+#include "spinner/physics/scene_generators.h"
 
 namespace spinner::examples {
 namespace {

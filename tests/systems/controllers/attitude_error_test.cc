@@ -1,4 +1,4 @@
-#include "systems/controllers/attitude_error.h"
+#include "spinner/systems/controllers/attitude_error.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "systems/controllers/disturbance_observer.h"
+#include "spinner/systems/controllers/disturbance_observer.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 
 #include <Eigen/Geometry>
 
-#include "systems/framework/state.h"
+#include "spinner/systems/framework/state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

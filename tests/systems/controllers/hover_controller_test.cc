@@ -1,4 +1,4 @@
-#include "systems/controllers/hover_controller.h"
+#include "spinner/systems/controllers/hover_controller.h"
 
 #include <gtest/gtest.h>
 
@@ -9,12 +9,12 @@
 
 #include <Eigen/LU>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/integrator_factory.h"
-#include "diagrams/simulator/simulator.h"
-#include "physics/spinner_plant.h"
-#include "systems/primitives/constant.h"
-#include "systems/primitives/vector_log.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/primitives/constant.h"
+#include "spinner/systems/primitives/vector_log.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

@@ -1,4 +1,4 @@
-#include "systems/controllers/indi.h"
+#include "spinner/systems/controllers/indi.h"
 
 #include <gtest/gtest.h>
 
@@ -11,9 +11,9 @@
 
 #include <Eigen/LU>
 
-#include "diagrams/simulator/simulator.h"
-#include "physics/spinner_params.h"
-#include "systems/framework/state.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/systems/framework/state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

@@ -1,4 +1,4 @@
-#include "systems/controllers/nmpc.h"
+#include "spinner/systems/controllers/nmpc.h"
 
 #include <gtest/gtest.h>
 
@@ -16,16 +16,16 @@
 
 #include <Eigen/Geometry>
 
-#include "diagrams/diagram.h"
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "optimization/shooting_discretization.h"
-#include "physics/spinner_params.h"
-#include "physics/spinner_plant.h"
-#include "systems/planning/hover_trajectory.h"
-#include "systems/planning/reference.h"
-#include "systems/planning/trajectory_source.h"
-#include "systems/primitives/constant.h"
+#include "spinner/diagrams/diagram.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/optimization/shooting_discretization.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/planning/hover_trajectory.h"
+#include "spinner/systems/planning/reference.h"
+#include "spinner/systems/planning/trajectory_source.h"
+#include "spinner/systems/primitives/constant.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

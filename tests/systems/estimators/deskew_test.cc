@@ -2,7 +2,7 @@
 // block while spinning at 9.3 rad/s (PrescribedSpin), de-skewed with the poses
 // of a noise-free Imu block propagated by ImuIntegrator, is planar after and
 // clearly not before.
-#include "systems/estimators/deskew.h"
+#include "spinner/systems/estimators/deskew.h"
 
 #include <cmath>
 #include <cstdio>
@@ -12,12 +12,12 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/vector_log.h"
-#include "systems/sensors/imu.h"
-#include "systems/sensors/lidar.h"
-#include "systems/sensors/prescribed_spin.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/vector_log.h"
+#include "spinner/systems/sensors/imu.h"
+#include "spinner/systems/sensors/lidar.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 

@@ -2,7 +2,7 @@
 // trajectory reproduces the truth; F_x and F_w against finite differences of
 // Propagate on the error state; biases removed; bad input named; the
 // integrator's buffer and covariance.
-#include "systems/estimators/imu_propagation.h"
+#include "spinner/systems/estimators/imu_propagation.h"
 
 #include <cmath>
 #include <cstdio>

@@ -1,7 +1,7 @@
 // LidarInertialOdometry against the truth of a prescribed motion: a body spinning at
 // 9.3 rad/s while translating through a room with pillars, seen by the simulated Mid-360
 // and its IMU with their default noise (turn-on biases, scale errors, range noise).
-#include "systems/estimators/lidar_inertial_odometry.h"
+#include "spinner/systems/estimators/lidar_inertial_odometry.h"
 
 #include <cmath>
 #include <memory>
@@ -10,13 +10,13 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/mux.h"
-#include "systems/primitives/vector_log.h"
-#include "systems/sensors/imu.h"
-#include "systems/sensors/lidar.h"
-#include "systems/sensors/prescribed_spin.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/mux.h"
+#include "spinner/systems/primitives/vector_log.h"
+#include "spinner/systems/sensors/imu.h"
+#include "spinner/systems/sensors/lidar.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 

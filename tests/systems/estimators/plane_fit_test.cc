@@ -1,6 +1,6 @@
 // FitPlane against known planes: tilted, far from the origin, through the
 // origin (where FAST-LIO2's A n = -1 fails), with noise; and the rejections.
-#include "systems/estimators/plane_fit.h"
+#include "spinner/systems/estimators/plane_fit.h"
 
 #include <cmath>
 #include <random>

@@ -2,7 +2,7 @@
 // kind), the one-point-per-leaf downsampling, RemoveOutside, and the memory of
 // a 5-minute flight with a sliding 30 m map, which must stay under a bound
 // derived from the scene's surface within the radius.
-#include "systems/estimators/voxel_map.h"
+#include "spinner/systems/estimators/voxel_map.h"
 
 #include <malloc.h>
 

@@ -1,5 +1,5 @@
 // Tests of LeafSystem declarations, Context storage, ports and caching.
-#include "systems/framework/leaf_system.h"
+#include "spinner/systems/framework/leaf_system.h"
 #include "tests/test_utilities/expect_message.h"
 
 #include <string>

@@ -30,6 +30,7 @@ set_tests_properties(hardware_node_mavlink_install PROPERTIES
 
 add_executable(hardware_peer_test node_mavlink_peer_test.cc)
 spinner_apply_flags(hardware_peer_test)
+target_include_directories(hardware_peer_test PRIVATE ${SPINNER_BUILD_INCLUDE_DIR} ${PROJECT_SOURCE_DIR})
 set_target_properties(hardware_peer_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 target_link_libraries(hardware_peer_test PRIVATE spinner_systems_hardware nlohmann_json::nlohmann_json
   GTest::gtest GTest::gtest_main)

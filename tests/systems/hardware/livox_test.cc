@@ -15,13 +15,13 @@
 #include <utility>
 #include <vector>
 
-#include "physics/scene.h"
-#include "systems/framework/state.h"
-#include "systems/hardware/livox_packet_writer.h"
-#include "systems/hardware/livox_packets.h"
-#include "systems/hardware/livox_sources.h"
-#include "systems/hardware/udp_transport.h"
-#include "systems/sensors/lidar.h"
+#include "spinner/physics/scene.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/hardware/livox_packet_writer.h"
+#include "spinner/systems/hardware/livox_packets.h"
+#include "spinner/systems/hardware/livox_sources.h"
+#include "spinner/systems/hardware/udp_transport.h"
+#include "spinner/systems/sensors/lidar.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "systems/hardware/mavlink_crc.h"
-#include "systems/hardware/mavlink_frame.h"
-#include "systems/hardware/mavlink_messages.h"
+#include "spinner/systems/hardware/mavlink_crc.h"
+#include "spinner/systems/hardware/mavlink_frame.h"
+#include "spinner/systems/hardware/mavlink_messages.h"
 
 namespace spinner::systems::hardware {
 namespace {

@@ -29,8 +29,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "systems/hardware/mavlink_frame.h"
-#include "systems/hardware/mavlink_messages.h"
+#include "spinner/systems/hardware/mavlink_frame.h"
+#include "spinner/systems/hardware/mavlink_messages.h"
 
 namespace spinner::systems::hardware {
 namespace {

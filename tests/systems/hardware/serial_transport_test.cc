@@ -2,7 +2,7 @@
 // its path, the test plays the flight controller on the master. Raw mode (every byte
 // passes unchanged both ways), MAVLink frames split across reads, a full kernel buffer
 // (no torn frames), and the error messages. Every wait is bounded.
-#include "systems/hardware/serial_transport.h"
+#include "spinner/systems/hardware/serial_transport.h"
 
 #include <fcntl.h>
 #include <pty.h>
@@ -21,8 +21,8 @@
 #include <thread>
 #include <vector>
 
-#include "systems/hardware/mavlink_frame.h"
-#include "systems/hardware/mavlink_link.h"
+#include "spinner/systems/hardware/mavlink_frame.h"
+#include "spinner/systems/hardware/mavlink_link.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::hardware {

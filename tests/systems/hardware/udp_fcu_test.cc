@@ -12,11 +12,11 @@
 #include <thread>
 #include <utility>
 
-#include "systems/framework/state.h"
-#include "systems/hardware/fcu_blocks.h"
-#include "systems/hardware/fcu_odometry_sink.h"
-#include "systems/hardware/mavlink_link.h"
-#include "systems/hardware/udp_transport.h"
+#include "spinner/systems/framework/state.h"
+#include "spinner/systems/hardware/fcu_blocks.h"
+#include "spinner/systems/hardware/fcu_odometry_sink.h"
+#include "spinner/systems/hardware/mavlink_link.h"
+#include "spinner/systems/hardware/udp_transport.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::hardware {

@@ -1,13 +1,13 @@
 // Differential flatness: hover, Eq. 2 with the yaw-averaged drag, the thrust axis's rate and
 // the body rates against finite differences, the yaw-free attitude, free fall and inversion.
-#include "systems/planning/flatness.h"
+#include "spinner/systems/planning/flatness.h"
 
 #include <cmath>
 #include <limits>
 
 #include <gtest/gtest.h>
 
-#include "systems/planning/lemniscate.h"
+#include "spinner/systems/planning/lemniscate.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::planning {

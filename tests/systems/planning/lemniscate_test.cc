@@ -1,7 +1,7 @@
 // Lemniscate: the paper's extents and peak speed, derivatives against finite differences,
 // continuity at the ramp joints, rest and hold at both ends, parameter errors. Also
 // HoverTrajectory.
-#include "systems/planning/lemniscate.h"
+#include "spinner/systems/planning/lemniscate.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "systems/planning/hover_trajectory.h"
+#include "spinner/systems/planning/hover_trajectory.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::planning {

@@ -1,13 +1,13 @@
 // MincoTrajectory: the MINCO on the absolute clock, the holds of trajectory.h, and the
 // waypoints-to-trajectory factory (time allocation + solve).
-#include "systems/planning/minco_trajectory.h"
+#include "spinner/systems/planning/minco_trajectory.h"
 
 #include <cmath>
 #include <memory>
 
 #include <gtest/gtest.h>
 
-#include "optimization/time_allocation.h"
+#include "spinner/optimization/time_allocation.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 

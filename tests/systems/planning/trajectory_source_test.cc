@@ -1,14 +1,14 @@
 // TrajectorySource: the horizon at t + k dt equals direct evaluation, the outputs follow the
 // context time alone, previewing past the end holds, Calc allocates nothing, bad params.
-#include "systems/planning/trajectory_source.h"
+#include "spinner/systems/planning/trajectory_source.h"
 
 #include <limits>
 #include <memory>
 
 #include <gtest/gtest.h>
 
-#include "systems/planning/hover_trajectory.h"
-#include "systems/planning/lemniscate.h"
+#include "spinner/systems/planning/hover_trajectory.h"
+#include "spinner/systems/planning/lemniscate.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 

@@ -1,4 +1,4 @@
-#include "systems/primitives/adder.h"
+#include "spinner/systems/primitives/adder.h"
 
 #include <vector>
 

@@ -11,19 +11,19 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/adder.h"
-#include "systems/primitives/constant.h"
-#include "systems/primitives/constant_value.h"
-#include "systems/primitives/demux.h"
-#include "systems/primitives/gain.h"
-#include "systems/primitives/integrator_block.h"
-#include "systems/primitives/mux.h"
-#include "systems/primitives/pass_through.h"
-#include "systems/primitives/saturation.h"
-#include "systems/primitives/vector_log.h"
-#include "systems/primitives/zero_order_hold.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/adder.h"
+#include "spinner/systems/primitives/constant.h"
+#include "spinner/systems/primitives/constant_value.h"
+#include "spinner/systems/primitives/demux.h"
+#include "spinner/systems/primitives/gain.h"
+#include "spinner/systems/primitives/integrator_block.h"
+#include "spinner/systems/primitives/mux.h"
+#include "spinner/systems/primitives/pass_through.h"
+#include "spinner/systems/primitives/saturation.h"
+#include "spinner/systems/primitives/vector_log.h"
+#include "spinner/systems/primitives/zero_order_hold.h"
 #include "tests/test_utilities/allocation_counter.h"
 
 namespace spinner::systems {

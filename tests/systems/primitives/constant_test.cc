@@ -1,4 +1,4 @@
-#include "systems/primitives/constant.h"
+#include "spinner/systems/primitives/constant.h"
 
 #include <limits>
 #include <string>
@@ -6,8 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "systems/primitives/constant_value.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/systems/primitives/constant_value.h"
 
 namespace spinner::systems {
 namespace {

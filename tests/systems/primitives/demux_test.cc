@@ -1,12 +1,12 @@
-#include "systems/primitives/demux.h"
+#include "spinner/systems/primitives/demux.h"
 
 #include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "systems/primitives/mux.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/systems/primitives/mux.h"
 
 namespace spinner::systems {
 namespace {

@@ -1,4 +1,4 @@
-#include "systems/primitives/gain.h"
+#include "spinner/systems/primitives/gain.h"
 
 #include <limits>
 

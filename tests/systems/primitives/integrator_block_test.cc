@@ -1,14 +1,14 @@
-#include "systems/primitives/integrator_block.h"
+#include "spinner/systems/primitives/integrator_block.h"
 
 #include <limits>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/constant.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/constant.h"
 
 namespace spinner::systems {
 namespace {

@@ -1,4 +1,4 @@
-#include "systems/primitives/mux.h"
+#include "spinner/systems/primitives/mux.h"
 
 #include <vector>
 

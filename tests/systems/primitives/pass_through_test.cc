@@ -1,10 +1,10 @@
-#include "systems/primitives/pass_through.h"
+#include "spinner/systems/primitives/pass_through.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "systems/primitives/adder.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/systems/primitives/adder.h"
 
 namespace spinner::systems {
 namespace {

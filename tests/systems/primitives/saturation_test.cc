@@ -1,4 +1,4 @@
-#include "systems/primitives/saturation.h"
+#include "spinner/systems/primitives/saturation.h"
 
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-#include "systems/primitives/vector_log.h"
+#include "spinner/systems/primitives/vector_log.h"
 
 #include <cmath>
 #include <cstdio>
@@ -11,11 +11,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/runge_kutta4_integrator.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/constant.h"
-#include "systems/primitives/integrator_block.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/constant.h"
+#include "spinner/systems/primitives/integrator_block.h"
 
 namespace spinner::systems {
 namespace {

@@ -1,4 +1,4 @@
-#include "systems/primitives/zero_order_hold.h"
+#include "spinner/systems/primitives/zero_order_hold.h"
 
 #include <cmath>
 #include <limits>
@@ -7,12 +7,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/adder.h"
-#include "systems/primitives/constant.h"
-#include "systems/primitives/integrator_block.h"
-#include "systems/primitives/pass_through.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/adder.h"
+#include "spinner/systems/primitives/constant.h"
+#include "spinner/systems/primitives/integrator_block.h"
+#include "spinner/systems/primitives/pass_through.h"
 
 namespace spinner::systems {
 namespace {

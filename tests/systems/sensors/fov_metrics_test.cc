@@ -1,13 +1,13 @@
 // The FoV metrics on synthetic beams with known answers.
-#include "systems/sensors/fov_metrics.h"
+#include "spinner/systems/sensors/fov_metrics.h"
 
 #include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
 
-#include "physics/scene.h"
-#include "systems/sensors/lidar.h"
+#include "spinner/physics/scene.h"
+#include "spinner/systems/sensors/lidar.h"
 
 namespace spinner::systems {
 namespace {

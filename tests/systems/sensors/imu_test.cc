@@ -1,6 +1,6 @@
 // The Imu at rest and spinning against the rigid-body truth, its noise
 // against its configured densities (Allan deviation), determinism, limits.
-#include "systems/sensors/imu.h"
+#include "spinner/systems/sensors/imu.h"
 
 #include <cmath>
 #include <cstdio>
@@ -9,10 +9,10 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/vector_log.h"
-#include "systems/sensors/prescribed_spin.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/vector_log.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

@@ -2,7 +2,7 @@
 // while spinning at 9.3 rad/s where the analytic pose at each point's time puts
 // them, the field-of-view envelopes, coverage of the pattern, the detection
 // model, determinism.
-#include "systems/sensors/lidar.h"
+#include "spinner/systems/sensors/lidar.h"
 
 #include <cmath>
 #include <cstdio>
@@ -13,9 +13,9 @@
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/sensors/prescribed_spin.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/sensors/prescribed_spin.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

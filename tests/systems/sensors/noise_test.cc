@@ -1,5 +1,5 @@
 // The counter-based random numbers and the inverse normal CDF.
-#include "systems/sensors/noise.h"
+#include "spinner/systems/sensors/noise.h"
 
 #include <cmath>
 

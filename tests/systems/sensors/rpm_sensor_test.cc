@@ -1,13 +1,13 @@
 // RpmSensor: the delay in samples, the quantization, the noise's sigma.
-#include "systems/sensors/rpm_sensor.h"
+#include "spinner/systems/sensors/rpm_sensor.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/vector_log.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/vector_log.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

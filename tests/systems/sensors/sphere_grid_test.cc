@@ -1,5 +1,5 @@
 // EqualAreaSphereGrid: exactly N cells of equal area, found consistently.
-#include "systems/sensors/sphere_grid.h"
+#include "spinner/systems/sensors/sphere_grid.h"
 
 #include <cmath>
 #include <random>

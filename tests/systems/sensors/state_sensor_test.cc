@@ -1,7 +1,7 @@
 // StateSensor: the truth with zero sigmas, each error's statistics against
 // its sigma (white noise, Gauss-Markov drift, attitude rotation, rate bias),
 // seeding, the delay in whole samples, bad parameters, non-finite input.
-#include "systems/sensors/state_sensor.h"
+#include "spinner/systems/sensors/state_sensor.h"
 
 #include <cmath>
 #include <memory>
@@ -12,9 +12,9 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "diagrams/diagram_builder.h"
-#include "diagrams/simulator/simulator.h"
-#include "systems/primitives/vector_log.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/systems/primitives/vector_log.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

@@ -30,7 +30,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 /// One entry of `figures`; see tools/plot_study.py.
 ///
@@ -117,4 +117,4 @@ class Results {
   std::unique_ptr<nlohmann::ordered_json> json_;
 };
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

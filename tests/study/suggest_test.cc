@@ -1,8 +1,8 @@
-#include "examples/support/suggest.h"
+#include "spinner/study/suggest.h"
 
 #include <gtest/gtest.h>
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 TEST(SuggestTest, EditDistance) {

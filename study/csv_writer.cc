@@ -1,10 +1,10 @@
-#include "examples/support/csv_writer.h"
+#include "spinner/study/csv_writer.h"
 
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& columns)
     : path_(file), columns_(columns.size()) {
@@ -62,4 +62,4 @@ void CsvWriter::Close() {
   if (failed || close_failed) throw std::runtime_error("error writing '" + path_.string() + "'");
 }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

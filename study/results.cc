@@ -1,4 +1,4 @@
-#include "examples/support/results.h"
+#include "spinner/study/results.h"
 
 #include <cmath>
 #include <fstream>
@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 using Json = nlohmann::ordered_json;
@@ -202,4 +202,4 @@ std::filesystem::path Results::Write(const std::filesystem::path& dir, std::stri
   return file;
 }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

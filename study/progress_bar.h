@@ -25,7 +25,7 @@
 #include <cstdint>
 #include <string>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 class ProgressBar {
  public:
@@ -69,4 +69,4 @@ class ProgressBar {
   Clock::time_point last_draw_;
 };
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

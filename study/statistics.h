@@ -5,7 +5,7 @@
 #include <string_view>
 #include <vector>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 class Results;
 
@@ -19,4 +19,4 @@ double Percentile(std::vector<double> values, double q);
 void SetSolveTimeStats(Results* results, std::string_view prefix, const std::vector<double>& ms,
                        double budget_ms);
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 class CsvWriter {
  public:
@@ -52,4 +52,4 @@ class CsvWriter {
   std::string line_;  // reused: no allocation per row once warmed up
 };
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

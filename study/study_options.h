@@ -38,9 +38,9 @@
 #include <string>
 #include <vector>
 
-#include "examples/support/config.h"
+#include "spinner/study/config.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 
 /// A malformed command line. The message is one line and names the option.
 class UsageError : public std::runtime_error {
@@ -94,4 +94,4 @@ class StudyOptions {
 int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
              const std::function<int(const StudyOptions&)>& body);
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

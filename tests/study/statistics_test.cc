@@ -1,4 +1,4 @@
-#include "examples/support/statistics.h"
+#include "spinner/study/statistics.h"
 
 #include <gtest/gtest.h>
 
@@ -7,9 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "examples/support/results.h"
+#include "spinner/study/results.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 TEST(StatisticsTest, PercentileInterpolatesLikeNumpy) {

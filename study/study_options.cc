@@ -1,4 +1,4 @@
-#include "examples/support/study_options.h"
+#include "spinner/study/study_options.h"
 
 #include <charconv>
 #include <fstream>
@@ -7,9 +7,9 @@
 #include <system_error>
 #include <utility>
 
-#include "examples/support/suggest.h"
+#include "spinner/study/suggest.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 bool StartsWith(std::string_view text, std::string_view prefix) {
@@ -241,4 +241,4 @@ int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
   }
 }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

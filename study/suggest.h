@@ -12,10 +12,10 @@
 #include <string_view>
 #include <vector>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 std::size_t EditDistance(std::string_view a, std::string_view b);
 
 std::string ClosestMatch(std::string_view wrong, const std::vector<std::string>& candidates);
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

@@ -1,4 +1,4 @@
-#include "examples/support/config_node.h"
+#include "spinner/study/config_node.h"
 
 #include <algorithm>
 #include <cctype>
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <initializer_list>
 
-namespace spinner::examples::internal {
+namespace spinner::study::internal {
 
 using Type = ConfigNode::Type;
 
@@ -199,4 +199,4 @@ std::string WriteYaml(const ConfigNode& node) {
   return out;
 }
 
-}  // namespace spinner::examples::internal
+}  // namespace spinner::study::internal

@@ -1,12 +1,12 @@
-#include "examples/support/config.h"
+#include "spinner/study/config.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "tests/examples/support/temp_dir.h"
+#include "tests/test_utilities/temp_dir.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 using testing::TempDir;

@@ -1,4 +1,4 @@
-#include "examples/support/statistics.h"
+#include "spinner/study/statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "examples/support/results.h"
+#include "spinner/study/results.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 
 double Percentile(std::vector<double> v, double q) {
   if (!(q >= 0.0 && q <= 1.0))
@@ -34,4 +34,4 @@ void SetSolveTimeStats(Results* results, std::string_view prefix, const std::vec
   results->Set(p + "_budget_ms", budget_ms);
 }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

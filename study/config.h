@@ -40,10 +40,10 @@
 #include <string_view>
 #include <vector>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 namespace internal {
-struct ConfigNode;  // examples/support/config_node.h (internal)
+struct ConfigNode;  // spinner/study/config_node.h (internal)
 }  // namespace internal
 
 /// Bad user configuration (a file or a --set value). The message is one line.
@@ -111,4 +111,4 @@ class Config {
   std::string prefix_;          // full path of node_ from the root: "" or "a.b"
 };
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

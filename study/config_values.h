@@ -8,9 +8,9 @@
 
 #include <Eigen/Core>
 
-#include "examples/support/config.h"
+#include "spinner/study/config.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 
 /// The number at `key`; must be > 0.
 inline double Positive(const Config& c, const std::string& key) {
@@ -26,4 +26,4 @@ inline Eigen::Vector3d Vector3(const Config& c, const std::string& key) {
   return Eigen::Vector3d(v[0], v[1], v[2]);
 }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

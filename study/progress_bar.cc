@@ -1,4 +1,4 @@
-#include "examples/support/progress_bar.h"
+#include "spinner/study/progress_bar.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include <unistd.h>
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 constexpr double kQuietSeconds = 2.0;     // draw nothing for runs shorter than this
@@ -92,4 +92,4 @@ void ProgressBar::Finish() {
   active_ = false;
 }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

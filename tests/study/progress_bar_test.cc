@@ -1,11 +1,11 @@
-#include "examples/support/progress_bar.h"
+#include "spinner/study/progress_bar.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 TEST(ProgressBarTest, DisabledOrNotATerminalDrawsNothing) {

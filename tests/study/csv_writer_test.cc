@@ -1,12 +1,12 @@
-#include "examples/support/csv_writer.h"
+#include "spinner/study/csv_writer.h"
 
 #include <gtest/gtest.h>
 
 #include <limits>
 
-#include "tests/examples/support/temp_dir.h"
+#include "tests/test_utilities/temp_dir.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 using testing::ReadFile;

@@ -1,13 +1,13 @@
-#include "examples/support/study_options.h"
+#include "spinner/study/study_options.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 #include <vector>
 
-#include "tests/examples/support/temp_dir.h"
+#include "tests/test_utilities/temp_dir.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 using testing::ReadFile;

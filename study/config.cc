@@ -1,4 +1,4 @@
-#include "examples/support/config.h"
+#include "spinner/study/config.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -7,10 +7,10 @@
 #include <sstream>
 #include <utility>
 
-#include "examples/support/config_node.h"
-#include "examples/support/suggest.h"
+#include "spinner/study/config_node.h"
+#include "spinner/study/suggest.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 using Node = internal::ConfigNode;
@@ -409,4 +409,4 @@ void Config::ThrowInvalid(std::string_view path, std::string_view why) const {
 
 std::string Config::ToYaml() const { return internal::WriteYaml(*node_); }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study

@@ -1,4 +1,4 @@
-#include "examples/support/results.h"
+#include "spinner/study/results.h"
 
 #include <gtest/gtest.h>
 
@@ -6,9 +6,9 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "tests/examples/support/temp_dir.h"
+#include "tests/test_utilities/temp_dir.h"
 
-namespace spinner::examples {
+namespace spinner::study {
 namespace {
 
 using testing::ReadFile;

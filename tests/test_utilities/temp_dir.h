@@ -10,7 +10,7 @@
 #include <string>
 #include <string_view>
 
-namespace spinner::examples::testing {
+namespace spinner::testing {
 
 class TempDir {
  public:
@@ -47,4 +47,4 @@ inline std::string ReadFile(const std::filesystem::path& file) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-}  // namespace spinner::examples::testing
+}  // namespace spinner::testing

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-namespace spinner::examples::internal {
+namespace spinner::study::internal {
 
 /// One value of the tree; its type is fixed by the defaults.
 struct ConfigNode {
@@ -70,4 +70,4 @@ Scalar ClassifyScalar(const std::string& text, bool quoted);
 /// double-quoted otherwise, empty maps as {}.
 std::string WriteYaml(const ConfigNode& node);
 
-}  // namespace spinner::examples::internal
+}  // namespace spinner::study::internal

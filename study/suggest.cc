@@ -1,8 +1,8 @@
-#include "examples/support/suggest.h"
+#include "spinner/study/suggest.h"
 
 #include <algorithm>
 
-namespace spinner::examples {
+namespace spinner::study {
 
 std::size_t EditDistance(std::string_view a, std::string_view b) {
   std::vector<std::size_t> row(b.size() + 1);
@@ -33,4 +33,4 @@ std::string ClosestMatch(std::string_view wrong, const std::vector<std::string>&
   return best == nullptr ? std::string() : *best;
 }
 
-}  // namespace spinner::examples
+}  // namespace spinner::study
