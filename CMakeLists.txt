@@ -20,6 +20,7 @@ include(cmake/SpinnerDependencies.cmake)
 
 enable_testing()
 
+add_subdirectory(common)
 add_subdirectory(systems/framework)
 add_subdirectory(study)
 add_subdirectory(diagrams)

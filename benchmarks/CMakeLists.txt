@@ -6,7 +6,7 @@ spinner_executable(NAME bench_spinner_plant SOURCES bench_spinner_plant.cc
        benchmark::benchmark)
 # The Lidar block against the bare Embree loop over the same rays (issue 5).
 spinner_executable(NAME bench_lidar SOURCES bench_lidar.cc
-  DEPS spinner_systems_sensors spinner_simulator spinner_diagrams embree)
+  DEPS spinner_systems_sensors spinner_systems_primitives spinner_simulator spinner_diagrams embree)
 # MINCO minimum-jerk and minimum-snap solve time per piece (issue 6, item 4).
 spinner_executable(NAME bench_minco SOURCES bench_minco.cc
   DEPS spinner_optimization benchmark::benchmark)

@@ -34,7 +34,7 @@
 #include "spinner/physics/scene_embree.h"
 #include "spinner/physics/scene_generators.h"
 #include "spinner/systems/sensors/lidar.h"
-#include "spinner/systems/sensors/prescribed_spin.h"
+#include "spinner/systems/primitives/prescribed_spin.h"
 
 namespace spinner {
 namespace {

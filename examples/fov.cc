@@ -53,10 +53,10 @@
 #include "spinner/study/study_options.h"
 #include "spinner/physics/scene.h"
 #include "spinner/physics/scene_generators.h"
-#include "spinner/systems/sensors/fov_metrics.h"
+#include "examples/support/fov_metrics.h"
 #include "spinner/systems/sensors/lidar.h"
-#include "spinner/systems/sensors/prescribed_spin.h"
-#include "spinner/systems/sensors/sphere_grid.h"
+#include "spinner/systems/primitives/prescribed_spin.h"
+#include "examples/support/sphere_grid.h"
 
 namespace spinner {
 namespace {
@@ -172,16 +172,16 @@ struct SphereResult {
   double el_min = 90, el_max = -90;
   double vertical_fov_deg = 0;
   std::vector<double> extent_by_azimuth;
-  systems::DutyCycle duty;  // rows -90..90 deg
+  examples::DutyCycle duty;  // rows -90..90 deg
 };
 
 SphereResult RunSphere(const physics::Scene& sphere, const Config& c, const SphereConfig& cfg,
-                       const systems::EqualAreaSphereGrid& grid, std::uint64_t seed, bool progress) {
+                       const examples::EqualAreaSphereGrid& grid, std::uint64_t seed, bool progress) {
   const double duration = Positive(c, "sphere.duration_s");
   const LidarParams lp = MakeLidarParams(c, cfg.tilt_deg, seed);
   PrescribedSpinParams bp;
   bp.yaw_rate_rad_s = cfg.rate;
-  std::vector<systems::DirectionSample> dirs;
+  std::vector<examples::DirectionSample> dirs;
   dirs.reserve(static_cast<size_t>(duration * lp.points_per_second));
   SphereResult r;
   RunLidar(sphere, lp, bp, duration, "fov " + cfg.name, progress,
@@ -199,10 +199,10 @@ SphereResult RunSphere(const physics::Scene& sphere, const Config& c, const Sphe
                r.el_max = std::max(r.el_max, el);
              }
            });
-  r.first_hit = systems::CalcFirstHitTimes(grid, dirs);
+  r.first_hit = examples::CalcFirstHitTimes(grid, dirs);
   const double period = cfg.rate > 0 ? 2 * kPi / cfg.rate : 1.0 / lp.frame_rate_hz;
   r.vertical_fov_deg =
-      systems::CalcVerticalFovPerDirection(dirs, period, Positive(c, "sphere.azimuth_bin_deg"), &r.extent_by_azimuth);
+      examples::CalcVerticalFovPerDirection(dirs, period, Positive(c, "sphere.azimuth_bin_deg"), &r.extent_by_azimuth);
   // The duty cycle over one spin period (one instant for a static sensor), 90 samples.
   const Lidar lidar(sphere, lp);
   const PrescribedSpin spin(bp);
@@ -211,7 +211,7 @@ SphereResult RunSphere(const physics::Scene& sphere, const Config& c, const Sphe
   for (int k = 0; k < samples; ++k) {
     R_WS.push_back(spin.CalcPose(period * k / samples).linear() * lidar.X_BS().linear());
   }
-  r.duty = systems::CalcDutyCycle(lidar, R_WS, 1.0, 2.0);
+  r.duty = examples::CalcDutyCycle(lidar, R_WS, 1.0, 2.0);
   return r;
 }
 
@@ -302,7 +302,7 @@ int Run(const study::StudyOptions& options) {
   physics::Scene sphere;
   sphere.AddMesh(Sphere(Positive(c, "sphere.radius_m"), 128, 64));
   sphere.Commit();
-  const systems::EqualAreaSphereGrid grid(cells);
+  const examples::EqualAreaSphereGrid grid(cells);
   auto rate_name = [](double w) { return "spinning_" + Key(w); };
   std::vector<SphereConfig> configs = {{"static", 0.0, 0.0}, {"static_tilted", tilt, 0.0}};
   for (double w : rates) configs.push_back({rate_name(w), tilt, w});
@@ -322,7 +322,7 @@ int Run(const study::StudyOptions& options) {
   const double fov = defaults.elevation_max_deg - defaults.elevation_min_deg;
   results.Set("vertical_fov_analytic_deg.static", fov);
   results.Set("vertical_fov_analytic_deg.static_tilted",
-              systems::CalcAnalyticStaticVerticalFov(tilt, defaults.elevation_min_deg, defaults.elevation_max_deg));
+              examples::CalcAnalyticStaticVerticalFov(tilt, defaults.elevation_min_deg, defaults.elevation_max_deg));
   results.Set("vertical_fov_analytic_deg.spinning",
               std::min(90.0, defaults.elevation_max_deg + std::abs(tilt)) -
                   std::max(-90.0, defaults.elevation_min_deg - std::abs(tilt)));
@@ -338,7 +338,7 @@ int Run(const study::StudyOptions& options) {
     }());
     for (double t = 0.0; t <= duration + 1e-9; t += 0.01) {
       std::vector<double> row{t};
-      for (const SphereResult& r : sr) row.push_back(systems::CalcCoverageAt(r.first_hit, t));
+      for (const SphereResult& r : sr) row.push_back(examples::CalcCoverageAt(r.first_hit, t));
       csv.AddRow(row);
     }
     csv.Close();
@@ -467,7 +467,7 @@ int Run(const study::StudyOptions& options) {
   for (size_t i = 0; i < configs.size(); ++i) {
     nlohmann::ordered_json at = nlohmann::ordered_json::object();
     for (double t : {0.1, 0.5, 1.0, 2.0}) {
-      if (t <= duration + 1e-9) at[Key(t)] = systems::CalcCoverageAt(sr[i].first_hit, t);
+      if (t <= duration + 1e-9) at[Key(t)] = examples::CalcCoverageAt(sr[i].first_hit, t);
     }
     coverage[configs[i].name] = at;
     by_config[configs[i].name] = sr[i].vertical_fov_deg;

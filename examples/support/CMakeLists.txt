@@ -9,5 +9,8 @@ spinner_library(NAME spinner_examples_support INTERNAL
     spinner_hover.cc
     scene_clearance.cc
     forest_route.cc
+    grid_planner.cc
+    sphere_grid.cc
+    fov_metrics.cc
   DEPS spinner_study nlohmann_json::nlohmann_json spinner_simulator spinner_physics spinner_systems_primitives
        spinner_systems_controllers spinner_diagrams_spinner)

@@ -10,7 +10,7 @@
 namespace spinner::examples {
 namespace {
 
-using systems::planning::OccupancyGrid2d;
+using OccupancyGrid2d;
 
 constexpr double kMaxPieceM = 1.0;  // split triangles until every xy edge is shorter
 constexpr int kMaxSplitDepth = 12;
@@ -165,7 +165,7 @@ Eigen::Matrix3Xd PlanForestRoute(const physics::Scene& scene, const physics::For
                                  const ForestRouteOptions& options) {
   namespace planning = systems::planning;
   const OccupancyGrid2d inflated =
-      planning::Inflate(RasterizeForestObstacles(scene, forest, options), options.clearance_m);
+      Inflate(RasterizeForestObstacles(scene, forest, options), options.clearance_m);
   const std::string clearance = "clearance_m = " + Num(options.clearance_m) + " m";
   const std::string band = "between " + Num(options.altitude_m - options.band_m) + " and " +
                            Num(options.altitude_m + options.band_m) + " m above the terrain";
@@ -184,7 +184,7 @@ Eigen::Matrix3Xd PlanForestRoute(const physics::Scene& scene, const physics::For
   };
   check(start_xy, "start");
   check(goal_xy, "goal");
-  const auto path = planning::PlanPath(inflated, start_xy, goal_xy);
+  const auto path = PlanPath(inflated, start_xy, goal_xy);
   if (!path) {
     throw std::runtime_error("PlanForestRoute: no path from the start " + Xy(start_xy) + " to the goal " +
                              Xy(goal_xy) + " keeps " + clearance + " from the trunks and crowns " + band +
@@ -193,7 +193,7 @@ Eigen::Matrix3Xd PlanForestRoute(const physics::Scene& scene, const physics::For
                              " m blocked after inflation; a smaller clearance_m or another altitude_m may open a "
                              "way)");
   }
-  const std::vector<Eigen::Vector2d> xy = planning::SimplifyPath(inflated, *path, options.max_spacing_m);
+  const std::vector<Eigen::Vector2d> xy = SimplifyPath(inflated, *path, options.max_spacing_m);
   Eigen::Matrix3Xd waypoints(3, static_cast<Eigen::Index>(xy.size()));
   for (std::size_t k = 0; k < xy.size(); ++k) {
     waypoints.col(static_cast<Eigen::Index>(k))

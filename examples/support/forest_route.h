@@ -37,7 +37,7 @@
 
 #include "spinner/physics/scene.h"
 #include "spinner/physics/scene_generators.h"
-#include "spinner/systems/planning/grid_planner.h"
+#include "examples/support/grid_planner.h"
 
 namespace spinner::examples {
 
@@ -52,7 +52,7 @@ struct ForestRouteOptions {
 /// Step 1 of the file comment: the forest's extent [0, size_x] x [0, size_y] at cell_m, with
 /// the in-band obstacles marked (not inflated). Throws std::invalid_argument naming the option if an option is not
 /// positive (clearance_m may be 0) or not finite.
-systems::planning::OccupancyGrid2d RasterizeForestObstacles(const physics::Scene& scene,
+OccupancyGrid2d RasterizeForestObstacles(const physics::Scene& scene,
                                                             const physics::ForestOptions& forest,
                                                             const ForestRouteOptions& options = {});
 

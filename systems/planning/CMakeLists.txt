@@ -2,5 +2,4 @@
 # flatness to full references, and the source block that feeds the NMPC (issue 6, item 4).
 spinner_library(NAME spinner_systems_planning
   SOURCES hover_trajectory.cc lemniscate.cc flatness.cc trajectory_source.cc minco_trajectory.cc
-          grid_planner.cc
   DEPS spinner_systems_framework spinner_optimization Eigen3::Eigen)

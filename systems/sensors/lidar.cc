@@ -12,7 +12,7 @@
 
 #include "spinner/systems/framework/state.h"
 #include "spinner/systems/sensors/noise.h"
-#include "spinner/systems/sensors/worker_pool.h"
+#include "spinner/common/worker_pool.h"
 
 namespace spinner::systems {
 namespace {

@@ -6,4 +6,7 @@ spinner_test(NAME examples_support_test
     step_response_test.cc
     scene_clearance_test.cc
     forest_route_test.cc
+    grid_planner_test.cc
+    sphere_grid_test.cc
+    fov_metrics_test.cc
   DEPS spinner_examples_support nlohmann_json::nlohmann_json)

@@ -18,7 +18,7 @@ namespace spinner::examples {
 namespace {
 
 using Eigen::Vector2d;
-using systems::planning::OccupancyGrid2d;
+using OccupancyGrid2d;
 
 physics::ForestOptions ClearingForest() {
   physics::ForestOptions forest;  // the defaults: 60 m x 60 m, 0.1 trees / m^2
@@ -134,12 +134,12 @@ TEST_F(ForestRouteTest, RouteAcrossTheForestKeepsItsClearance) {
   const double plan_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double length = CheckRoute(*scene_, forest, o, start, goal, route, plan_s);
   // Never longer than the octile-optimal cell path it shortcuts (xy; the terrain adds < 1 %).
-  const auto grid = systems::planning::Inflate(RasterizeForestObstacles(*scene_, forest, o), o.clearance_m);
-  const auto optimal = systems::planning::PlanPath(grid, start, goal);
+  const auto grid = Inflate(RasterizeForestObstacles(*scene_, forest, o), o.clearance_m);
+  const auto optimal = PlanPath(grid, start, goal);
   ASSERT_TRUE(optimal.has_value());
   double xy_length = 0.0;
   for (Eigen::Index k = 1; k < route.cols(); ++k) xy_length += (route.col(k) - route.col(k - 1)).head<2>().norm();
-  EXPECT_LE(xy_length, systems::planning::PathLength(*optimal) + 1e-9);
+  EXPECT_LE(xy_length, PathLength(*optimal) + 1e-9);
   EXPECT_LE(length, 2.0 * (goal - start).norm());
 }
 

@@ -17,7 +17,7 @@
 #include "spinner/systems/primitives/vector_log.h"
 #include "spinner/systems/sensors/imu.h"
 #include "spinner/systems/sensors/lidar.h"
-#include "spinner/systems/sensors/prescribed_spin.h"
+#include "spinner/systems/primitives/prescribed_spin.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 

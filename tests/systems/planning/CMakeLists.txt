@@ -3,5 +3,5 @@
 # binary: a test here that counts allocations includes its header.
 spinner_test(NAME planning_test
   SOURCES ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc lemniscate_test.cc flatness_test.cc trajectory_source_test.cc
-          minco_trajectory_test.cc grid_planner_test.cc
+          minco_trajectory_test.cc
   DEPS spinner_systems_planning)

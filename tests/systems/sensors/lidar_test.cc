@@ -15,7 +15,7 @@
 
 #include "spinner/diagrams/diagram_builder.h"
 #include "spinner/diagrams/simulator/simulator.h"
-#include "spinner/systems/sensors/prescribed_spin.h"
+#include "spinner/systems/primitives/prescribed_spin.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {

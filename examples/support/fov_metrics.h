@@ -24,11 +24,13 @@
 
 #include <Eigen/Core>
 
-#include "spinner/systems/sensors/sphere_grid.h"
+#include "examples/support/sphere_grid.h"
 
-namespace spinner::systems {
+namespace spinner::examples {
 
+namespace systems {
 class Lidar;
+}  // namespace systems
 
 struct DirectionSample {
   float t;        ///< s
@@ -51,7 +53,7 @@ struct DutyCycle {
 };
 /// Rows every elevation_step_deg from -90 to 90, azimuths every azimuth_step_deg;
 /// R_WS holds the sensor's orientation at the sample times.
-DutyCycle CalcDutyCycle(const Lidar& lidar, const std::vector<Eigen::Matrix3d>& R_WS, double elevation_step_deg,
+DutyCycle CalcDutyCycle(const systems::Lidar& lidar, const std::vector<Eigen::Matrix3d>& R_WS, double elevation_step_deg,
                         double azimuth_step_deg);
 
 /// The vertical FoV (deg) of a static sensor whose band is e_lo..e_hi (deg) in
@@ -61,4 +63,4 @@ DutyCycle CalcDutyCycle(const Lidar& lidar, const std::vector<Eigen::Matrix3d>& 
 /// (59 along the tilt, 61.9 across it).
 double CalcAnalyticStaticVerticalFov(double tilt_deg, double e_lo_deg, double e_hi_deg);
 
-}  // namespace spinner::systems
+}  // namespace spinner::examples

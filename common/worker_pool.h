@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-namespace spinner::systems {
+namespace spinner {
 
 class WorkerPool {
  public:
@@ -44,4 +44,4 @@ class WorkerPool {
   std::vector<std::thread> workers_;
 };
 
-}  // namespace spinner::systems
+}  // namespace spinner

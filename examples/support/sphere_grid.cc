@@ -1,11 +1,11 @@
-#include "spinner/systems/sensors/sphere_grid.h"
+#include "examples/support/sphere_grid.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-namespace spinner::systems {
+namespace spinner::examples {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 }  // namespace
@@ -51,4 +51,4 @@ int EqualAreaSphereGrid::CellOf(const Eigen::Vector3d& d) const {
   return first_[static_cast<size_t>(i)] + k;
 }
 
-}  // namespace spinner::systems
+}  // namespace spinner::examples

@@ -1,5 +1,5 @@
 // The FoV metrics on synthetic beams with known answers.
-#include "spinner/systems/sensors/fov_metrics.h"
+#include "examples/support/fov_metrics.h"
 
 #include <cmath>
 #include <random>
@@ -9,7 +9,7 @@
 #include "spinner/physics/scene.h"
 #include "spinner/systems/sensors/lidar.h"
 
-namespace spinner::systems {
+namespace spinner::examples {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -47,9 +47,9 @@ TEST(FovMetricsTest, AnalyticStaticFovAndDutyCycle) {
   physics::TriangleMesh m{"t", {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}}, 0.5f};
   scene.AddMesh(m);
   scene.Commit();
-  LidarParams p;
+  systems::LidarParams p;
   p.q_BS = Eigen::Quaterniond::Identity();
-  const Lidar lidar(scene, p);
+  const systems::Lidar lidar(scene, p);
   const DutyCycle duty = CalcDutyCycle(lidar, {Eigen::Matrix3d::Identity()}, 1.0, 2.0);
   ASSERT_EQ(duty.elevation_deg.size(), 181u);
   for (size_t i = 0; i < duty.elevation_deg.size(); ++i) {
@@ -62,4 +62,4 @@ TEST(FovMetricsTest, AnalyticStaticFovAndDutyCycle) {
 }
 
 }  // namespace
-}  // namespace spinner::systems
+}  // namespace spinner::examples

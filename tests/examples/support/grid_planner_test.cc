@@ -1,4 +1,4 @@
-#include "spinner/systems/planning/grid_planner.h"
+#include "examples/support/grid_planner.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace spinner::systems::planning {
+namespace spinner::examples {
 namespace {
 
 constexpr double kSqrt2 = 1.4142135623730951;
@@ -291,4 +291,4 @@ TEST(GridPlannerTest, SimplifiedPathsAreFreeSpacedAndKeepTheirEnds) {
 }
 
 }  // namespace
-}  // namespace spinner::systems::planning
+}  // namespace spinner::examples

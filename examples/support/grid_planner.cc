@@ -1,4 +1,4 @@
-#include "spinner/systems/planning/grid_planner.h"
+#include "examples/support/grid_planner.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <string>
 #include <utility>
 
-namespace spinner::systems::planning {
+namespace spinner::examples {
 namespace {
 
 constexpr double kSqrt2 = 1.4142135623730951;
@@ -236,4 +236,4 @@ double PathLength(const std::vector<Eigen::Vector2d>& path) {
   return length;
 }
 
-}  // namespace spinner::systems::planning
+}  // namespace spinner::examples

@@ -17,7 +17,7 @@
 
 #include <Eigen/Core>
 
-namespace spinner::systems {
+namespace spinner::examples {
 
 class EqualAreaSphereGrid {
  public:
@@ -41,4 +41,4 @@ class EqualAreaSphereGrid {
   std::vector<int> first_;    // first cell index per collar
 };
 
-}  // namespace spinner::systems
+}  // namespace spinner::examples

@@ -32,7 +32,7 @@
 
 #include <Eigen/Core>
 
-namespace spinner::systems::planning {
+namespace spinner::examples {
 
 struct OccupancyGrid2d {
   double x0_m = 0.0, y0_m = 0.0;   ///< corner of cell (0, 0), world xy
@@ -80,4 +80,4 @@ std::vector<Eigen::Vector2d> SimplifyPath(const OccupancyGrid2d& grid, const std
 /// Sum of the segment lengths.
 double PathLength(const std::vector<Eigen::Vector2d>& path);
 
-}  // namespace spinner::systems::planning
+}  // namespace spinner::examples

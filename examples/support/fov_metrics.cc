@@ -1,4 +1,4 @@
-#include "spinner/systems/sensors/fov_metrics.h"
+#include "examples/support/fov_metrics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "spinner/systems/sensors/lidar.h"
 
-namespace spinner::systems {
+namespace spinner::examples {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
@@ -56,7 +56,7 @@ double CalcVerticalFovPerDirection(const std::vector<DirectionSample>& dirs, dou
   return sum / bins;
 }
 
-DutyCycle CalcDutyCycle(const Lidar& lidar, const std::vector<Eigen::Matrix3d>& R_WS, double elevation_step_deg,
+DutyCycle CalcDutyCycle(const systems::Lidar& lidar, const std::vector<Eigen::Matrix3d>& R_WS, double elevation_step_deg,
                         double azimuth_step_deg) {
   if (R_WS.empty() || !(elevation_step_deg > 0.0) || !(azimuth_step_deg > 0.0)) {
     throw std::invalid_argument("CalcDutyCycle: needs sample orientations and positive steps");
@@ -99,4 +99,4 @@ double CalcAnalyticStaticVerticalFov(double tilt_deg, double e_lo_deg, double e_
   return sum / n / kDeg;
 }
 
-}  // namespace spinner::systems
+}  // namespace spinner::examples

@@ -1,5 +1,5 @@
 // EqualAreaSphereGrid: exactly N cells of equal area, found consistently.
-#include "spinner/systems/sensors/sphere_grid.h"
+#include "examples/support/sphere_grid.h"
 
 #include <cmath>
 #include <random>
@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-namespace spinner::systems {
+namespace spinner::examples {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -49,4 +49,4 @@ TEST(SphereGridTest, CellsHaveEqualAreaAndCoverTheSphere) {
 }
 
 }  // namespace
-}  // namespace spinner::systems
+}  // namespace spinner::examples

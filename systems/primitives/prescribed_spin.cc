@@ -1,4 +1,4 @@
-#include "spinner/systems/sensors/prescribed_spin.h"
+#include "spinner/systems/primitives/prescribed_spin.h"
 
 #include <cmath>
 #include <stdexcept>

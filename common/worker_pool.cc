@@ -1,6 +1,6 @@
-#include "spinner/systems/sensors/worker_pool.h"
+#include "spinner/common/worker_pool.h"
 
-namespace spinner::systems {
+namespace spinner {
 
 WorkerPool::WorkerPool(int num_threads) {
   for (int i = 1; i < num_threads; ++i) workers_.emplace_back([this, i] { Work(i); });
@@ -62,4 +62,4 @@ void WorkerPool::Work(int index) {
   }
 }
 
-}  // namespace spinner::systems
+}  // namespace spinner
