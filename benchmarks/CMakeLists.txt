@@ -4,27 +4,27 @@ spinner_executable(NAME bench_framework SOURCES bench_framework.cc
 spinner_executable(NAME bench_spinner_plant SOURCES bench_spinner_plant.cc
   DEPS spinner_physics spinner_simulator spinner_examples_support spinner_deps_sundials_simbody
        benchmark::benchmark)
-# The Lidar block against the bare Embree loop over the same rays (issue 5).
+# The Lidar block against the bare Embree loop over the same rays.
 spinner_executable(NAME bench_lidar SOURCES bench_lidar.cc
   DEPS spinner_systems_sensors spinner_systems_primitives spinner_simulator spinner_diagrams embree)
-# MINCO minimum-jerk and minimum-snap solve time per piece (issue 6, item 4).
+# MINCO minimum-jerk and minimum-snap solve time per piece.
 spinner_executable(NAME bench_minco SOURCES bench_minco.cc
   DEPS spinner_optimization benchmark::benchmark)
-# NMPC solve time at N = 20 in the closed-loop lemniscate, Gauss-Newton and exact Hessian (issue 6).
+# NMPC solve time at N = 20 in the closed-loop lemniscate, Gauss-Newton and exact Hessian.
 spinner_executable(NAME bench_nmpc SOURCES bench_nmpc.cc
   DEPS spinner_diagrams_spinner spinner_simulator spinner_physics spinner_systems_primitives
        spinner_examples_support spinner_deps_sundials_simbody benchmark::benchmark)
-# RealtimeExecutor jitter at 400 Hz, idle and loaded (issue 8; a plain main, not Google Benchmark).
+# RealtimeExecutor jitter at 400 Hz, idle and loaded (a plain main, not Google Benchmark).
 spinner_executable(NAME bench_realtime SOURCES bench_realtime.cc
   DEPS spinner_realtime spinner_diagrams)
-# VoxelMap k-NN and frame insertion on a synthetic garage, and FitPlane (issue 7).
+# VoxelMap k-NN and frame insertion on a synthetic garage, and FitPlane.
 spinner_executable(NAME bench_voxel_map SOURCES bench_voxel_map.cc
   DEPS spinner_systems_estimators benchmark::benchmark)
-# LIO time per 20,000-point frame, spinning at 9.3 rad/s in the garage (issue 7).
+# LIO time per 20,000-point frame, spinning at 9.3 rad/s in the garage.
 spinner_executable(NAME bench_lio SOURCES bench_lio.cc
   DEPS spinner_examples_support spinner_systems_estimators spinner_systems_sensors spinner_systems_primitives spinner_simulator
        spinner_diagrams spinner_physics benchmark::benchmark)
-# End-to-end latency, IMU frame in -> rotor command out, over UDP on loopback (issue 8).
+# End-to-end latency, IMU frame in -> rotor command out, over UDP on loopback.
 spinner_executable(NAME bench_fcu_latency SOURCES bench_fcu_latency.cc
   DEPS spinner_realtime spinner_systems_hardware spinner_systems_primitives spinner_diagrams
        spinner_examples_support)

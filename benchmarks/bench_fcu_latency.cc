@@ -1,4 +1,4 @@
-// bench_fcu_latency: end-to-end latency of the hardware backend (issue 8, benchmark), from an
+// bench_fcu_latency: end-to-end latency of the hardware backend, from an
 // IMU frame arriving to the rotor command it caused leaving, over real UDP on 127.0.0.1.
 //
 // A peer thread plays the flight controller: it sends HIGHRES_IMU at 400 Hz on an absolute
@@ -12,8 +12,8 @@
 // knows which IMU frame each command carries; the latency of frame k is the arrival of the
 // first command carrying k minus frame k's send time. The chain's work is what the flight
 // stack's is (INDI's arithmetic is microseconds); "with the NMPC's share" adds a block that
-// computes for 4 ms at 100 Hz in the same loop (the NMPC's solve on this machine), which
-// delays whatever falls behind it -- the issue's "plus the NMPC's share".
+// computes for 4 ms at 100 Hz in the same loop (a stand-in for the NMPC's solve), which
+// delays whatever falls behind it -- hence the goal's "plus the NMPC's share".
 //
 // Configurations: periodic polling at the studies' rates (poll 400 Hz, INDI 500 Hz, commands
 // 400 Hz) and everything at 1 kHz; and spinner-fly's event-driven chain (FdNotifier wakes a

@@ -6,7 +6,7 @@
 // integrator's output and computes the integrator's derivative: K + 1 block
 // evaluations, four times per RK4 step. Next to it, the same arithmetic as a
 // hand-written loop. Counter `per_block_eval` is wall time per block
-// evaluation (the goal is <= 20 ns; Drake measured ~160 ns per block).
+// evaluation (the goal is <= 20 ns).
 #include <benchmark/benchmark.h>
 
 #include <vector>

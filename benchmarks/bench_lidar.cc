@@ -9,7 +9,7 @@
 //   bare   one rtcIntersect1 per ray over the same pulses' rays (origin and
 //          direction from the same pattern and the analytic pose at each
 //          pulse's time, precomputed into arrays), same t_far: the machine's
-//          limit for this pattern (shared/NOTES-deps.md: ~4 Mrays/s per core).
+//          limit for this pattern.
 // Both with 1 and 2 threads, interleaved (bare, lidar, bare, lidar, ...) so
 // that other load on the machine hits both alike; the best of the
 // repetitions is reported, with the median. Also the forest's generation and

@@ -11,7 +11,7 @@
 // only builds the map), points per frame, downsampled, matched, iterations, and the pose error
 // at the end against the truth (end_error_m; Google Benchmark prints 0.002 as "2m").
 // BENCH_LIO_VERBOSE=1 prints every frame (error against the truth, matches, iterations,
-// time). Goal (issue 7): median <= 10 ms, p99 <= 20 ms.
+// time). Goal: median <= 10 ms, p99 <= 20 ms.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

@@ -4,7 +4,7 @@
 // waypoints with random durations in [0.5, 2] s (Generate: fill the banded system, banded LU
 // without pivoting, three right-hand sides, rescale to monomial coefficients). Nothing is
 // allocated inside the loop. Counter `per_piece` is wall time per piece per solve; the anchor
-// is GCOPTER's minimum-jerk MINCO at ~0.3 us per piece on the same machine.
+// to compare with is GCOPTER's minimum-jerk MINCO (ZJU-FAST-Lab/GCOPTER).
 #include <benchmark/benchmark.h>
 
 #include <random>

@@ -6,7 +6,7 @@
 // 10 ms -- one NMPC update each -- the Nmpc stats port gives that update's solve time
 // (NmpcStats::kSolveMs, wall clock of the Ipopt solve) and iterations. The first update is
 // the cold solve and is reported on its own (cold_ms); the statistics are over the warm
-// ones. Argument: 0 Gauss-Newton Hessian, 1 exact Hessian. Goal (issue 6): median <= 4 ms,
+// ones. Argument: 0 Gauss-Newton Hessian, 1 exact Hessian. Goal: median <= 4 ms,
 // p99 <= 8 ms. The CPU time limit is lifted to 1 s (as in flight_stack_test) so that the
 // distribution is not censored at the flight's limit of one period; over_period counts the
 // warm solves longer than 10 ms, which in flight would have been failures.

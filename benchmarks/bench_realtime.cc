@@ -1,4 +1,4 @@
-// RealtimeExecutor jitter at 400 Hz (issue 8, benchmark): a small diagram (a
+// RealtimeExecutor jitter at 400 Hz: a small diagram (a
 // discrete controller-like update and a publish) runs for 5 s, idle and then
 // with another core loaded by a busy thread; prints lateness (actual start
 // minus the absolute deadline) p50/p99/max in microseconds, deadline misses,

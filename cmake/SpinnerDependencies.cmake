@@ -39,7 +39,8 @@ spinner_dependency_target(spinner_deps_ipopt)
 # have debug-only members (StateImpl): a file that includes Simbody.h under
 # -DNDEBUG (our Release flags) disagrees with the library about their layout
 # and crashes in realizeTopology. Every source that includes Simbody.h is
-# listed with this function; physics/simbody.h refuses to compile otherwise.
+# listed with this function; physics/simbody_plant_internal.h refuses to
+# compile otherwise.
 function(spinner_sources_include_simbody)
   set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-UNDEBUG")
 endfunction()

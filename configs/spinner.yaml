@@ -1,4 +1,5 @@
-# SPINNER, the self-rotating tri-rotor of shared/seeds/spinner-paper.tex.
+# SPINNER, the self-rotating tri-rotor of "A Self-Rotating Tri-Rotor UAV for Field of View
+# Expansion and Autonomous Flight" (ICRA 2026); see docs/design.md, "The vehicle".
 #
 # Body frame B: origin at the vehicle's centre of mass, x towards rotor 0, z along the thrust.
 # SI units unless the key says otherwise. Every key is required and validated

@@ -2,8 +2,7 @@
 /// @file
 /// Minco: minimum-jerk (s = 3) and minimum-snap (s = 4) piecewise-polynomial trajectories in
 /// 3-D through fixed waypoints at fixed times, the MINCO class of Wang et al. 2022,
-/// "Geometrically constrained trajectory optimization for multicopters" (GCOPTER), Sec. IV
-/// (issue 6, item 4).
+/// "Geometrically constrained trajectory optimization for multicopters" (GCOPTER), Sec. IV.
 ///
 /// Problem. Given M >= 1 durations T_i > 0, M - 1 intermediate waypoints q_i, a head state
 /// (p, v, a[, j]) and a tail state of s columns each, find p: [0, sum T_i] -> R^3 minimizing

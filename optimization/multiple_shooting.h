@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// A direct-multiple-shooting optimal control problem on top of NlpSolver (issue 6, item 1).
+/// A direct-multiple-shooting optimal control problem on top of NlpSolver.
 ///
 /// @verbatim
 ///   minimize   sum_{k<N} 1/2 |x_k - xref_k|_Q^2 + 1/2 |u_k - uref_k|_R^2 + 1/2 |x_N - xref_N|_P^2

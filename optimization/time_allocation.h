@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Trapezoidal time allocation for MINCO trajectories (minco.h; issue 6, item 4).
+/// Trapezoidal time allocation for MINCO trajectories (minco.h).
 ///
 /// Each piece i, from waypoint i to waypoint i+1 at straight-line distance L_i, gets the
 /// duration of a rest-to-rest move along that segment under |v| <= v_max, |a| <= a_max:

@@ -17,9 +17,9 @@
 ///    compare the fast path with it and with analytic geometry;
 ///  - SurfaceVoxels: the voxels a surface passes through (for coverage).
 ///
-/// Embree stays in scene.cc (the handle/implementation split of STYLE.md,
-/// item 9); physics/scene_embree.h gives .cc files that need raw Embree
-/// (the Lidar benchmark's bare loop) the RTCScene.
+/// Embree stays in scene.cc (a handle/implementation split: no public header
+/// sees Embree's types); physics/scene_embree.h gives .cc files that need raw
+/// Embree (the Lidar benchmark's bare loop) the RTCScene.
 ///
 /// Mesh conventions: triangles list vertex indices counter-clockwise seen
 /// from the side the surface faces (the normal n = (v1 - v0) x (v2 - v0));

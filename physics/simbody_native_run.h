@@ -2,7 +2,7 @@
 /// @file
 /// RunSimbodyNative: integrates a MultibodySpec as a plain Simbody system with
 /// Simbody's own integrators — the peers of the integrator accuracy study
-/// (issue 3). No Spinner framework is involved: the same Simbody model that a
+/// (spinner-integrators). No Spinner framework is involved: the same Simbody model that a
 /// SimbodyPlant builds, with no applied loads (torque-free unless the spec
 /// has gravity or hook-added force elements), stepped by SimTK::TimeStepper.
 ///

@@ -15,7 +15,7 @@
 ///
 /// Linking: spinner_physics holds the struct, the validation, the YAML text
 /// and LoadSpinnerParams(const ParamSource&); the study::Config overloads
-/// are inline, so a program that calls them links spinner_examples_support.
+/// are inline (spinner_physics links spinner_study).
 ///
 /// Validation: LoadSpinnerParams rejects, with a one-line ConfigError naming
 /// the key and where its value came from, (a) a key that is not in the schema
@@ -120,9 +120,9 @@ std::string_view DefaultSpinnerYaml();
 /// "SpinnerParams: <key>: <why>" with the config key (e.g. airframe.mass_kg).
 void ValidateSpinnerParams(const SpinnerParams& params);
 
-/// A read-only view of a configuration subtree, so that spinner_physics need
-/// not link examples/support (which links spinner_physics): the binding to
-/// study::Config below is inline and compiled where it is used.
+/// A read-only view of a configuration subtree, what LoadSpinnerParams reads
+/// from; the binding to study::Config below is inline and compiled where it
+/// is used.
 class ParamSource {
  public:
   virtual ~ParamSource() = default;

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The SPINNER flight stack (DESIGN.md, "The SPINNER closed loop"): trajectory, NMPC and
+/// The SPINNER flight stack (docs/design.md, "The SPINNER closed loop"): trajectory, NMPC and
 /// INDI, added to a builder by one function that the simulated and the hardware vehicle
 /// both use unchanged.
 ///

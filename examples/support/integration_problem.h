@@ -199,7 +199,7 @@ struct RatioEntry {
 std::vector<RatioEntry> BestRatioVsSimbody(const std::vector<RunMeasurement>& spinner_sundials,
                                            const std::vector<RunMeasurement>& simbody);
 
-// --- The two problems of issue 3 -------------------------------------------------------
+// --- The oscillator and the free rigid body ----------------------------------------------
 
 /// x'' = -w^2 x (a MassSpringDamper, optional damping) from (x0, v0); reference: the closed
 /// form. Error: sqrt(dx^2 + (dv / w)^2), m. Scales: the amplitude A (q) and w A (v).
@@ -230,7 +230,7 @@ struct RigidBodyParams {
 };
 std::unique_ptr<IntegrationProblem> MakeRigidBodyProblem(const RigidBodyParams& params);
 
-// --- The vehicle of issue 4 ------------------------------------------------------------
+// --- The SPINNER vehicle -----------------------------------------------------------------
 
 /// "spinner_hover": SPINNER (physics::SpinnerPlant: airframe + three rotors on pins, motor lag,
 /// rotor aerodynamics, anti-torque plates, ground) hovering and spinning under the hover

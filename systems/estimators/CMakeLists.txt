@@ -1,4 +1,4 @@
-# systems/estimators: LiDAR-inertial odometry (issue 7) -- so far the IMU propagation of the
+# systems/estimators: LiDAR-inertial odometry -- the IMU propagation of the
 # error-state filter, the per-point de-skew, the frame downsampling, the map, the iterated
 # update (LioFilter) and its block (LidarInertialOdometry).
 spinner_library(NAME spinner_systems_estimators

@@ -1,4 +1,5 @@
-# systems/hardware: the hardware backend -- MAVLink v2 codec, UDP transport, the FCU blocks (issue 8).
+# systems/hardware: the hardware backend -- MAVLink v2 and Livox SDK2 codecs, UDP and serial
+# transports, the FCU and Livox blocks, the link watchdog, the emulator's blocks.
 # CRC, signing (SHA-256 from OpenSSL's libcrypto, private) and the messages we speak.
 spinner_library(NAME spinner_systems_hardware
   SOURCES mavlink_crc.cc mavlink_messages.cc mavlink_frame.cc udp_transport.cc mavlink_link.cc fcu_blocks.cc

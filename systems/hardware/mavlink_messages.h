@@ -21,7 +21,7 @@
 ///   ESC_STATUS                      291      10       57   57
 ///   ODOMETRY                        331      91      230  233
 /// @endcode
-/// (CRC_EXTRA values and offsets as in shared/NOTES-deps.md and the generated mavlink
+/// (CRC_EXTRA values and offsets as in MAVLink's common.xml and the generated mavlink
 /// c_library_v2 headers.)
 
 #include <array>

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Differential flatness of the translational model: from a trajectory's flat outputs
-/// (position and its derivatives) to the full reference the NMPC tracks (issue 6, item 4).
+/// (position and its derivatives) to the full reference the NMPC tracks.
 ///
 /// The model is the paper's Eq. 2, m a = T z_b - R D R^T v + m g (g = -9.81 e_z, W), with
 /// the body drag D = diag(D_x, D_y, D_z). Because the vehicle spins about z_b (5-15 rad/s),

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// HoverTrajectory: a fixed point in W, at rest at any time (issue 6, item 4).
+/// HoverTrajectory: a fixed point in W, at rest at any time.
 ///
 /// @code
 ///   p(t) = position,   v = a = jerk = snap = 0    for every t

@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// Lemniscate: the figure eight of the paper's trajectory-tracking experiment (Section
-/// "Trajectory Tracking Performance", Fig. 8zi): 6.0 m along x, 3.0 m along y, 0.6 m along
-/// z, peak speed 2.0 m/s (issue 6, item 4).
+/// "Trajectory Tracking Performance", Fig. 5): 6.0 m along x, 3.0 m along y, 0.6 m along
+/// z, peak speed 2.0 m/s.
 ///
 /// Shape: a Gerono-type figure eight through the centre c, parametrized by a phase theta,
 /// with A = L_x / 2, B = L_y / 2, C = L_z / 2 (L = extents_m):

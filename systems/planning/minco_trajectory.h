@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// MincoTrajectory: a solved MINCO minimum-jerk or minimum-snap trajectory (optimization/minco.h)
-/// as a Trajectory on the absolute clock, starting at start_time_s (issue 6, item 4).
+/// as a Trajectory on the absolute clock, starting at start_time_s.
 ///
 /// @code
 ///   T_sum = minco.total_duration(),   [start_time(), end_time()] = [t0, t0 + T_sum]

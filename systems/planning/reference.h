@@ -2,7 +2,7 @@
 /// @file
 /// What the flight controller tracks: a full-state reference point obtained from a
 /// trajectory's flat outputs by differential flatness, and a horizon of them at the NMPC's
-/// stage times (issue 6, item 4).
+/// stage times.
 ///
 /// The vehicle spins freely about z_B, so a reference has no yaw: its attitude is the tilt
 /// alone, the smallest rotation taking z_W to the desired thrust axis z_b,ref (a quaternion

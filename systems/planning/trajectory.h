@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Trajectory: a reference path for the vehicle's centre of mass as a function of time, with
-/// the derivatives that differential flatness needs (issue 6, item 4). Implementations:
+/// the derivatives that differential flatness needs. Implementations:
 /// HoverTrajectory and Lemniscate (lemniscate.h), MincoTrajectory (minco_trajectory.h).
 ///
 /// A trajectory is defined on [start_time(), end_time()]. Before the start it holds the start

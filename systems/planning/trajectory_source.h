@@ -1,7 +1,6 @@
 #pragma once
 /// @file
-/// TrajectorySource: the block that turns a Trajectory into what the controllers track
-/// (issue 6, item 4).
+/// TrajectorySource: the block that turns a Trajectory into what the controllers track.
 ///
 /// @code
 ///                      +------------------+

@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// StateSensor: the plant's state through a state estimator's typical errors
-/// -- the stand-in for the LiDAR-inertial odometry's output until it exists
-/// (issue 6; the estimator issue switches the controller to the estimate).
+/// -- the stand-in for an estimator's output, for studies that fly without
+/// the LiDAR-inertial odometry (FlightStackParams::Estimator::kExternal).
 ///
 /// @code
 ///                                              +-------------+

@@ -9,29 +9,29 @@ add_dependencies(examples_integrators_test spinner-integrators)
 spinner_test(NAME examples_plates_test SOURCES plates_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_plates_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_plates_test spinner-plates)
-# spinner-fov, a short run (issue 5).
+# spinner-fov, a short run.
 spinner_test(NAME examples_fov_test SOURCES fov_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_fov_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_fov_test spinner-fov)
-# spinner-gust, a short run (issue 6).
+# spinner-gust, a short run.
 spinner_test(NAME examples_gust_test SOURCES gust_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_gust_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_gust_test spinner-gust)
-# spinner-track, one lap (issue 6): the tracking regression guard.
+# spinner-track, one lap: the tracking regression guard.
 spinner_test(NAME examples_track_test SOURCES track_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_track_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_track_test spinner-track)
-# spinner-navigate, a short garage segment on the LIO (issue 7): the estimator-in-the-loop guard.
+# spinner-navigate, a short garage segment on the LIO: the estimator-in-the-loop guard.
 spinner_test(NAME examples_navigate_test SOURCES navigate_test.cc DEPS nlohmann_json::nlohmann_json)
 target_compile_definitions(examples_navigate_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_navigate_test spinner-navigate)
-# spinner-fcu-emulator, flown by a scripted flyer over UDP on loopback (issue 8).
+# spinner-fcu-emulator, flown by a scripted flyer over UDP on loopback.
 spinner_test(NAME examples_fcu_emulator_test SOURCES fcu_emulator_test.cc
   DEPS nlohmann_json::nlohmann_json spinner_systems_hardware spinner_examples_support spinner_physics
        spinner_deps_sundials_simbody)
 target_compile_definitions(examples_fcu_emulator_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_fcu_emulator_test spinner-fcu-emulator)
-# Hardware in the loop (issue 8): spinner-fly against spinner-fcu-emulator on loopback, in real
+# Hardware in the loop: spinner-fly against spinner-fcu-emulator on loopback, in real
 # time -- RUN_SERIAL, so that no other test takes the cores the two processes need.
 spinner_test(NAME examples_fly_test RUN_SERIAL SOURCES fly_test.cc
   DEPS nlohmann_json::nlohmann_json spinner_systems_hardware)

@@ -1,7 +1,7 @@
 // Hardware in the loop on 127.0.0.1: spinner-fly (the flight stack on the RealtimeExecutor,
 // MAVLink to the FCU, Livox SDK2 from the Mid-360) against spinner-fcu-emulator (the simulated
 // vehicle behind those protocols), both as child processes with ephemeral ports, stopped only
-// by their pids, every wait bounded. Issue 8's tests: a 15 s real-time hover within 0.1 m RMS
+// by their pids, every wait bounded. The tests: a 15 s real-time hover within 0.1 m RMS
 // (the emulator's truth) and compared with the same hover in the Simulator; a 0.5 s link loss
 // detected within 100 ms and answered by the safe state.
 #include <algorithm>

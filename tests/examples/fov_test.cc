@@ -37,7 +37,7 @@ TEST(FovExampleTest, SpinningWidensTheFieldOfView) {
   EXPECT_NEAR(tilted, r.at("vertical_fov_analytic_deg").at("static_tilted").get<double>(), 0.5);
   EXPECT_NEAR(r.at("vertical_fov_analytic_deg").at("static_tilted").get<double>(), 60.43, 0.01);
 
-  // Sphere coverage: keys as the issue names them; spinning sees more, and sooner the faster.
+  // Sphere coverage, keyed by configuration and time: spinning sees more, and sooner the faster.
   const auto& cov = r.at("sphere_coverage");
   for (const char* config : {"static", "static_tilted", "spinning_5.4", "spinning_9.3", "spinning_15.2"}) {
     double last = 0.0;

@@ -1,8 +1,8 @@
 // Runs spinner-integrators' short variant as a user would and checks its results.json against
-// truth: the schema of issue 3, convergence of every adaptive method on the oscillator (from
+// truth: its results.json schema, convergence of every adaptive method on the oscillator (from
 // the rows, not from the study's own booleans), the rigid body's quaternion drift with
 // projection on, the reference's conservation of energy and momentum, the SPINNER hover
-// problem (issue 4: converging explicit methods, a steady ~9.3 rad/s spin, no restarts, no
+// problem (converging explicit methods, a steady ~9.3 rad/s spin, no restarts, no
 // Simbody peer), and the output contract's exit status for bad configuration.
 #include <unistd.h>
 

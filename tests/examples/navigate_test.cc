@@ -1,6 +1,6 @@
 // Runs a short spinner-navigate in the garage as a user would: the CI guard on the estimator in
-// the loop (issue 7: "a short garage segment with the estimator in the loop stays under an ATE
-// bound"). The first 15 s of the mission (2 s of hover, then ~10 m along the south aisle at up
+// the loop (a short garage segment with the estimator in the loop stays under an ATE
+// bound). The first 15 s of the mission (2 s of hover, then ~10 m along the south aisle at up
 // to 0.8 m/s), flown on the LIO with nothing from the truth but the start pose.
 #include <cstdlib>
 #include <filesystem>
@@ -29,7 +29,7 @@ TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
   const auto r = nlohmann::json::parse(in);
   EXPECT_EQ(r.at("estimator").get<std::string>(), "lio");
   EXPECT_EQ(r.at("scene").get<std::string>(), "garage");
-  // The issue's acceptance bound for the whole mission is 0.05 m; a short segment must be well within it.
+  // The goal for the whole mission is 0.05 m; a short segment must be well within it.
   EXPECT_LT(r.at("ate_rmse_m").get<double>(), 0.05);
   EXPECT_GT(r.at("ate_rmse_m").get<double>(), 0.0);
   EXPECT_LT(r.at("max_tracking_error_m").get<double>(), 0.3);

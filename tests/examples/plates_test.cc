@@ -1,5 +1,5 @@
 // Runs spinner-plates as a user would (a shorter flight than the default) and
-// checks its results against the acceptance and the output contract.
+// checks its results against the paper's spin rates and the output contract.
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>

@@ -1,5 +1,5 @@
 // Runs a short spinner-track (one trial, one lap, and the ablation) as a user would: the CI
-// regression guard on tracking (issue 6: a short lemniscate segment stays within a bound).
+// regression guard on tracking (a short lemniscate segment stays within a bound).
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -28,7 +28,7 @@ TEST(TrackExampleTest, OneLapOfTheLemniscateTracksWithinTheBound) {
   ASSERT_EQ(r.at("rms_error_m").size(), 1u);
   const double rms = r.at("rms_error_m").at(0).get<double>();
   const double max = r.at("max_error_m").at(0).get<double>();
-  // The issue's goal is < 0.13 m (better than the paper's best trial); a lap flies ~0.03 m.
+  // The goal is < 0.13 m (better than the paper's best trial); a lap flies ~0.03 m.
   EXPECT_LT(rms, 0.13);
   EXPECT_GT(rms, 0.0);
   EXPECT_GE(max, rms);

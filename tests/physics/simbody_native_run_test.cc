@@ -89,7 +89,7 @@ TEST(SimbodyNativeRun, RungeKuttaFeldbergConverges) {
 
 TEST(SimbodyNativeRun, CPodesBdfRuns) {
   // Simbody's CPodes is its bundled SUNDIALS 2.x: this also guards the link
-  // clash with SUNDIALS 6 (shared/NOTES-deps.md).
+  // clash with SUNDIALS 6 (docs/design.md, "Dependencies").
   const NativeRunResult r = RunNative(SimbodyIntegratorKind::kCPodesBdf, 1e-6);
   EXPECT_DOUBLE_EQ(r.time_s, 10.0);
   EXPECT_GT(r.steps, 100);

@@ -398,7 +398,7 @@ MultibodySpec AirframeWithRotor() {
   return spec;
 }
 
-// What the vehicle issue will do: motor torque on the pin, thrust at the hub.
+// A derived plant's loads through DoCalcAppliedLoads: motor torque on the pin, thrust at the hub.
 class RotorPlant final : public SimbodyPlant {
  public:
   RotorPlant(double motor_torque, const Vector3d& thrust_B)

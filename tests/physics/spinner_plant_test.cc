@@ -59,7 +59,7 @@ TEST(SpinnerPlantTest, HoverTrimBalancesWeightAndTiltWithTheYawTorqueOfEq1) {
   p.plates_enabled = false;
   const SpinnerPlant plant(p);
   const Vector3d rpm = p.CalcHoverRpm();
-  EXPECT_NEAR(rpm.mean(), 16300.0, 200.0);  // DESIGN.md: hover ~16,300 rpm
+  EXPECT_NEAR(rpm.mean(), 16300.0, 200.0);  // sqrt(m g / (3 k_t)) = 16,331 rpm
   auto context = HoverContext(plant, rpm);
   const Eigen::Matrix<double, 6, 1> a = plant.CalcBodyAcceleration(*context, 0);
   EXPECT_NEAR(a[5], 0.0, 1e-9);  // vertical

@@ -1,8 +1,8 @@
 // SUNDIALS 6 (Spinner's CVODE integrator) and Simbody's bundled SUNDIALS 2.x
 // (inside libSimTKmath) work in one process. Linked naively, either CVODE
-// returns wrong numbers (it gave exp(-1) = 1) or Simbody's CPodes aborts; see
+// returns wrong numbers (exp(-1) = 1) or Simbody's CPodes aborts; see
 // cmake/SpinnerDependencies.cmake (spinner_deps_sundials_simbody) and
-// shared/NOTES-deps.md. Both are exercised here, in one binary.
+// docs/design.md, "Dependencies". Both are exercised here, in one binary.
 #include <cmath>
 
 #include <Simbody.h>

@@ -147,8 +147,8 @@ INSTANTIATE_TEST_SUITE_P(Sundials, AdaptiveTest, ::testing::ValuesIn(kAdaptive),
                            return s;
                          });
 
-// What "converges with the tolerance" means (issue 3's acceptance, after
-// Drake's integrator tests): the achieved error falls with every tightening
+// What "converges with the tolerance" means (after Drake's integrator
+// tests): the achieved error falls with every tightening
 // of the tolerance until round-off, and stays within 100x the tolerance.
 //
 // CVODE does not meet this on the oscillator, and the numbers are CVODE's own

@@ -94,7 +94,7 @@ TEST(FlightStackTest, FliesALemniscateSegment) {
   const Flight f = Fly(lemniscate, true, 8.0, 0.0);
   std::printf("lemniscate rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms median %.2f\n", f.rms, f.max,
               f.failures, f.solves, f.max_solve_ms, f.median_solve_ms);
-  // The bound is 0.13 m (better than the paper's best trial); with the true state the
+  // spinner-track's goal is 0.13 m (better than the paper's best trial); with the true state the
   // stack flies ~0.004 m, so a regression shows long before the bound.
   EXPECT_LT(f.rms, 0.02);
   EXPECT_LT(f.max, 0.04);

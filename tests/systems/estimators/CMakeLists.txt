@@ -1,4 +1,4 @@
-# tests/systems/estimators: LiDAR-inertial odometry (issue 7), one binary.
+# tests/systems/estimators: LiDAR-inertial odometry, one binary.
 # tests/test_utilities/allocation_counter.cc interposes malloc for the whole binary.
 spinner_test(NAME estimators_test
   SOURCES ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc imu_propagation_test.cc deskew_test.cc

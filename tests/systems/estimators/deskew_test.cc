@@ -199,7 +199,7 @@ TEST(DeskewTest, TheNoiseFreeImuBlockPropagatesToThePrescribedPoseOverOneSecond)
   std::printf("Imu block, 1 s at 9.3 rad/s: max |dp| %.3g m, max |dtheta| %.3g rad\n", dp, dth);
   // Measured 4.9e-6 m: the off-axis IMU's acceleration (0.11 m * 9.3^2 = 9.5 m/s^2)
   // turns at 9.3 rad/s, and the third-order scheme's error goes as rho omega^5 h^3. The
-  // issue's 1e-6 holds over a frame (0.1 s: 2e-7 m, above) and on the on-axis closed form.
+  // 1e-6 goal holds over a frame (0.1 s: 2e-7 m, above) and on the on-axis closed form.
   EXPECT_LT(dp, 1e-5);
   EXPECT_LT(dth, 1e-12);  // constant spin: the rotation is exact
 }

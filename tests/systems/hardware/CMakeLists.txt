@@ -1,4 +1,5 @@
-# tests/systems/hardware: the MAVLink 2 codec (issue 8), one binary.
+# tests/systems/hardware: the MAVLink 2 and Livox codecs, the transports and the FCU blocks,
+# one binary.
 # livox_test casts simulated Lidar frames (spinner_systems_sensors) and counts allocations
 # (tests/test_utilities/allocation_counter.cc interposes malloc for the whole binary).
 spinner_test(NAME hardware_test
@@ -6,7 +7,7 @@ spinner_test(NAME hardware_test
           ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc
   DEPS spinner_systems_hardware spinner_systems_sensors)
 
-# The independent peer (issue 8): the npm package node-mavlink (pinned by peer/package.json and
+# The independent peer: the npm package node-mavlink (pinned by peer/package.json and
 # peer/package-lock.json) reads our frames and writes frames for us. The fixture test installs
 # it with `npm ci` into the build tree (the source tree is never written); hardware_peer_test
 # runs `node peer/peer.js` against it. With node, npm or the registry missing these tests FAIL:

@@ -1,4 +1,4 @@
-// The MAVLink 2 codec (issue 8): CRC, messages, framing, the streaming parser, signing.
+// The MAVLink 2 codec: CRC, messages, framing, the streaming parser, signing.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -109,7 +109,8 @@ TEST(MavlinkMessagesTest, TableMatchesStructs) {
   EXPECT_EQ(FindMavlinkMessageInfo(93), nullptr);
 }
 
-// shared/NOTES-deps.md: ATTITUDE (1234, .1, -.2, .3, 1, 2, 3) from sysid 1, compid 1, seq 1.
+// A fixed test vector: ATTITUDE (1234, .1, -.2, .3, 1, 2, 3) from sysid 1, compid 1, seq 1
+// (node-mavlink writes the same bytes: node_mavlink_peer_test.cc).
 TEST(MavlinkFrameTest, AttitudeTestVector) {
   const Bytes expected = FromHex(
       "fd1c00000101011e0000d2040000cdcccc3dcdcc4cbe9a99993e0000803f0000004000004040633a");

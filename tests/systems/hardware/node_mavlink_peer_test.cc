@@ -1,4 +1,4 @@
-// The independent-peer test of issue 8: the npm package node-mavlink (2.3.0, installed by the
+// The independent-peer test: the npm package node-mavlink (2.3.0, installed by the
 // ctest fixture hardware_node_mavlink_install) decodes the frames our MavlinkEncoder writes,
 // and our MavlinkParser decodes the frames node-mavlink writes, field for field.
 //
@@ -590,7 +590,7 @@ TEST(NodeMavlinkPeer, CodecDecodesNodeMavlinkFramesFieldForField) {
     frames.push_back(FromHex(lines[i].at("hex").get<std::string>()));
     stream.insert(stream.end(), frames.back().begin(), frames.back().end());
   }
-  // The ATTITUDE test vector of shared/NOTES-deps.md, as node-mavlink writes it.
+  // The ATTITUDE test vector of mavlink_test.cc (AttitudeTestVector), as node-mavlink writes it.
   EXPECT_EQ(lines[2].at("hex").get<std::string>(),
             "fd1c00000101011e0000d2040000cdcccc3dcdcc4cbe9a99993e0000803f0000004000004040633a");
 

@@ -1,4 +1,4 @@
-// The UDP transport and the FCU blocks over a MavlinkLink (issue 8), on 127.0.0.1 with
+// The UDP transport and the FCU blocks over a MavlinkLink, on 127.0.0.1 with
 // ephemeral ports. Every wait is bounded: at most kTries polls with short sleeps.
 #include <gtest/gtest.h>
 

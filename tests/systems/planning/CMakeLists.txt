@@ -1,4 +1,4 @@
-# tests/systems/planning: trajectories, flatness and the source block (issue 6, item 4),
+# tests/systems/planning: trajectories, flatness and the source block,
 # one binary. tests/test_utilities/allocation_counter.cc interposes malloc for the whole
 # binary: a test here that counts allocations includes its header.
 spinner_test(NAME planning_test

@@ -131,7 +131,7 @@ TEST(LidarTest, PatternCoversTheFieldOfViewAndKeepsGrowing) {
     }
   }
   EXPECT_GT(coverage[0], 0.5);   // one frame
-  EXPECT_GE(coverage[9], 0.95);  // one second: the requirement
+  EXPECT_GE(coverage[9], 0.95);  // one second: the requirement
   EXPECT_NEAR(el_min, -7.0, 0.01);
   EXPECT_NEAR(el_max, 52.0, 0.01);
   // Non-repetitive: frame 1 is not frame 0 again.

@@ -1,5 +1,5 @@
 #!/usr/bin/env node
-// An independent MAVLink 2 peer for tests/systems/hardware/node_mavlink_peer_test.cc (issue 8):
+// An independent MAVLink 2 peer for tests/systems/hardware/node_mavlink_peer_test.cc:
 // the npm package node-mavlink (2.3.0, pinned in package.json / package-lock.json) reads the
 // frames Spinner's codec writes and writes frames for Spinner's codec to read.
 //
@@ -114,7 +114,7 @@ function encodeSet() {
   });
   add(1, 1, 255, hb);
 
-  // The ATTITUDE test vector of shared/NOTES-deps.md (sysid 1, compid 1, seq 1).
+  // The ATTITUDE test vector of mavlink_test.cc (sysid 1, compid 1, seq 1).
   const att = new common.Attitude();
   Object.assign(att, {
     timeBootMs: 1234, roll: f(0.1), pitch: f(-0.2), yaw: f(0.3),
