@@ -389,8 +389,8 @@ void SimbodyPlant::DoCalcTimeDerivatives(const Context& context,
 
 void SimbodyPlant::DoProjectState(Context* context) const {
   // Exact renormalization of each quaternion. Simbody's System::project only
-  // renormalizes when |1 - |q|| exceeds its accuracy, and costs ~6 us; it is
-  // still called when a hook added constraints.
+  // renormalizes when |1 - |q|| exceeds its accuracy, and costs a realization;
+  // it is still called when a hook added constraints.
   auto q = context->get_mutable_continuous_state().get_mutable_q();
   for (int i : quaternion_q_) {
     const double n = q.segment<4>(i).norm();

@@ -48,9 +48,9 @@
 /// evaluation in a context; Simbody 3.7's realize(Acceleration) itself
 /// allocates one temporary Vector (two heap blocks) per call.
 ///
-/// Projection: ProjectState renormalizes every quaternion exactly (~30 ns).
-/// Simbody's System::project is not used for that: it renormalizes only when
-/// |1 - |q|| exceeds its accuracy, and costs ~6 us. If a hook added
+/// Projection: ProjectState renormalizes every quaternion exactly (a few
+/// flops). Simbody's System::project is not used for that: it renormalizes
+/// only when |1 - |q|| exceeds its accuracy, and costs a realization. If a hook added
 /// constraints, System::project (accuracy 1e-10) runs after the
 /// renormalization. CalcConstraintError is max |1 - |q|| over the quaternions
 /// and, with constraints, Simbody's largest position or velocity error.

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// The Simbody side of SimbodyPlant (internal to physics/): include this only
-/// from physics/*.cc — it includes Simbody.h (~5 s, 340 MB per TU).
+/// from physics/*.cc — it includes Simbody.h, which is slow and memory-hungry
+/// to compile.
 ///
 /// Debian's libsimbody is built without NDEBUG, and some Simbody classes
 /// (StateImpl) have debug-only members: a TU that includes this header must

@@ -27,7 +27,7 @@
 ///   the neighbours are not one surface (an edge, a corner, an outlier);
 /// - any non-finite point.
 /// The sign of the normal is not specified. Cost: O(n) plus one acos and two
-/// cos, ~0.1 us for n = 5 (bench_voxel_map); no allocation. Tested against
+/// cos (bench_voxel_map times it); no allocation. Tested against
 /// Eigen's iterative SelfAdjointEigenSolver.
 
 #include <Eigen/Core>

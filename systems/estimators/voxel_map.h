@@ -39,9 +39,8 @@
 /// a candidate iff d2 <= max_distance_m^2 (as float). Equal distances are
 /// ordered by x, then y, then z, so the result is unique. With the 1 m voxel,
 /// k = 5 and max 1 m, a query near a surface looks up ~3 voxels, scans ~15
-/// blocks and inserts ~16 candidates: median 0.54 us, p99 1.25 us on one
-/// 2.1 GHz core for random queries over a 107k-point garage map (bench_voxel_map,
-/// a shared machine). If the ball spans more voxels than the map holds, the
+/// blocks and inserts ~16 candidates (bench_voxel_map times random queries
+/// over a 107k-point garage map). If the ball spans more voxels than the map holds, the
 /// voxels are scanned directly instead.
 /// No allocation, no mutable state: safe for concurrent const calls.
 ///
@@ -50,7 +49,7 @@
 /// filtered point by point (|p - center| > radius_m in double: removed). Arrays
 /// that fall to a quarter of their capacity, the voxel list and the table are
 /// shrunk, so memory_bytes() follows size(). O(voxels + points of cut voxels):
-/// ~30 us on the 4.3k-voxel garage map, cheap enough to call every frame.
+/// cheap enough to call every frame.
 ///
 /// ## Memory (memory_bytes)
 /// table capacity x 16 B + voxel list capacity x 40 B + block capacity x 128 B
@@ -74,8 +73,9 @@ struct VoxelMapParams {
   /// Downsampling: at most one map point per leaf cube of this side.
   double leaf_size_m = 0.2;
   /// Hash cell for the neighbour search; must be a whole multiple (1 to 1000)
-  /// of leaf_size_m. 1.0 m (5 leaves) measured best for k = 5, max 1 m
-  /// (bench_voxel_map: 1.6-2.0 m ~10 % slower, 0.6 m 60 %, 0.4 m 3.4x).
+  /// of leaf_size_m. 1.0 m (5 leaves) suits k = 5, max 1 m: the search radius,
+  /// so a query near a surface visits a few voxels of few points each
+  /// (bench_voxel_map compares sizes).
   double voxel_size_m = 1.0;
   /// Hard cap; beyond it Insert drops (and counts) points. Must be >= 1.
   std::size_t max_points = 2'000'000;

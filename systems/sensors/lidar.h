@@ -82,7 +82,7 @@
 /// steady state casting allocates nothing; evaluating `point_cloud` copies
 /// the frame into the port's value (reusing its capacity).
 /// benchmarks/bench_lidar.cc measures the block against a bare rtcIntersect1
-/// loop over the same rays: 91-94 % of it on one thread, 92-96 % on two.
+/// loop over the same rays, on one and two threads (the goal: >= 90 % of it).
 
 #include <cstdint>
 #include <memory>

@@ -61,8 +61,8 @@ extern const float* const kNormalTable;
 /// A standard normal draw from 32 random bits, for high-rate noise (LiDAR
 /// ranges): Phi^-1 interpolated linearly in a table over the central 97 % of
 /// probability (error < 4e-5 sigma), Acklam's approximation in the tails;
-/// the uniform has 32 bits, so draws reach 6.2 sigma. About 3x faster than
-/// GaussianFromBits.
+/// the uniform has 32 bits, so draws reach 6.2 sigma. Cheaper than
+/// GaussianFromBits (a table lookup instead of Acklam's approximation, but in the tails).
 inline float FastGaussianFromBits32(std::uint32_t bits) {
   const double p = (static_cast<double>(bits) + 0.5) * 0x1.0p-32;
   constexpr double lo = internal::kNormalTableLo, hi = 1.0 - internal::kNormalTableLo;

@@ -131,7 +131,7 @@ TEST(FlyEmulatorTest, HoversFifteenSecondsInRealTimeAndAgreesWithTheSimulator) {
               sim_yaw, rms, hil_yaw);
   EXPECT_NEAR(hil_yaw, sim_yaw, 0.2 * std::abs(sim_yaw));
   // The hover sits at the noise floor (~1 cm), where a real-time run varies by a few mm from run
-  // to run (0.0109 to 0.0144 m over five runs on this machine against the Simulator's 0.0114):
+  // to run (0.0109 to 0.0144 m over five runs against the Simulator's 0.0114):
   // within 20 %, or within 4 mm when 20 % of 1 cm is below that spread.
   EXPECT_LE(std::abs(rms - sim_rms), std::max(0.2 * sim_rms, 0.004))
       << "hover RMS: HIL " << rms << " m, Simulator " << sim_rms << " m";

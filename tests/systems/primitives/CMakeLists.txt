@@ -1,4 +1,4 @@
-# tests/systems/primitives: one binary for all primitives (link time on 2 cores).
+# tests/systems/primitives: one binary for all primitives (one link instead of one per block).
 spinner_test(NAME primitives_test
   SOURCES constant_test.cc gain_test.cc adder_test.cc integrator_block_test.cc
           pass_through_test.cc zero_order_hold_test.cc saturation_test.cc mux_test.cc
