@@ -229,7 +229,7 @@ void EmulatorRunner::Finish(study::Results* results, const std::filesystem::path
   r.Set("silence.applied", silenced_);
   if (e_.lockstep) r.Set("lockstep.steps", steps_);
   r.Set("realtime.lag_ms.max", lag_.max_ms());
-  r.Set("realtime.lag_ms.p99", lag_.study::Percentile(0.99));
+  r.Set("realtime.lag_ms.p99", lag_.Percentile(0.99));
   r.Set("realtime.lag_ms.mean", lag_.mean_ms());
   r.Set("realtime.lag_ms.samples", lag_.count());
   r.Set("realtime.speed", wall > 0.0 ? time() / wall : 0.0);

@@ -69,7 +69,7 @@ class LagHistogram {
   double max_ms() const { return max_; }
   double mean_ms() const { return count_ > 0 ? sum_ / static_cast<double>(count_) : 0.0; }
   /// The upper edge of the bin holding the q-quantile (q in [0, 1]); 0 without samples.
-  double study::Percentile(double q) const;
+  double Percentile(double q) const;
 
  private:
   std::vector<std::uint64_t> bins_;

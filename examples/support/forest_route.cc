@@ -10,7 +10,6 @@
 namespace spinner::examples {
 namespace {
 
-using OccupancyGrid2d;
 
 constexpr double kMaxPieceM = 1.0;  // split triangles until every xy edge is shorter
 constexpr int kMaxSplitDepth = 12;
@@ -163,7 +162,6 @@ OccupancyGrid2d RasterizeForestObstacles(const physics::Scene& scene, const phys
 Eigen::Matrix3Xd PlanForestRoute(const physics::Scene& scene, const physics::ForestOptions& forest,
                                  const Eigen::Vector2d& start_xy, const Eigen::Vector2d& goal_xy,
                                  const ForestRouteOptions& options) {
-  namespace planning = systems::planning;
   const OccupancyGrid2d inflated =
       Inflate(RasterizeForestObstacles(scene, forest, options), options.clearance_m);
   const std::string clearance = "clearance_m = " + Num(options.clearance_m) + " m";

@@ -26,11 +26,11 @@
 
 #include "examples/support/sphere_grid.h"
 
-namespace spinner::examples {
-
-namespace systems {
+namespace spinner::systems {
 class Lidar;
-}  // namespace systems
+}  // namespace spinner::systems
+
+namespace spinner::examples {
 
 struct DirectionSample {
   float t;        ///< s

@@ -95,6 +95,10 @@
 #include "spinner/systems/framework/leaf_system.h"
 #include "spinner/systems/sensors/point_cloud.h"
 
+namespace spinner {
+class WorkerPool;
+}  // namespace spinner
+
 namespace spinner::systems {
 
 struct LidarParams {
@@ -127,8 +131,6 @@ struct LidarParams {
 /// The mount rotation for a sensor tilted by `tilt_deg` about y_B (x_S below
 /// the horizontal for tilt_deg > 0).
 Eigen::Quaterniond LidarTiltRotation(double tilt_deg);
-
-class WorkerPool;
 
 class Lidar final : public LeafSystem {
  public:
@@ -186,7 +188,7 @@ class Lidar final : public LeafSystem {
   std::uint64_t key_noise_ = 0, key_jitter_ = 0;
   std::vector<float> reflectivity_;  // per mesh
   double elevation_center_rad_ = 0.0, elevation_amplitude_rad_ = 0.0;
-  std::unique_ptr<WorkerPool> pool_;
+  std::unique_ptr<spinner::WorkerPool> pool_;
   int history_group_ = -1;
   int frame_state_ = -1;
   int workspace_scratch_ = -1;

@@ -18,7 +18,6 @@ namespace spinner::examples {
 namespace {
 
 using Eigen::Vector2d;
-using OccupancyGrid2d;
 
 physics::ForestOptions ClearingForest() {
   physics::ForestOptions forest;  // the defaults: 60 m x 60 m, 0.1 trees / m^2
