@@ -33,3 +33,6 @@ spinner_executable(NAME spinner-fcu-emulator
   SOURCES fcu_emulator.cc support/fcu_emulator_runner.cc support/fcu_emulator_truth.cc
   DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_hardware spinner_systems_sensors
        spinner_simulator spinner_diagrams spinner_physics spinner_deps_sundials_simbody)
+# The downstream example (examples/downstream, a CMake project of its own against an installed
+# Spinner), built in the tree too so that tests/examples/downstream compares the two.
+spinner_executable(NAME spinner-hover-downstream SOURCES downstream/hover.cc DEPS spinner::spinner)
