@@ -33,3 +33,18 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/spinnerConfigVersion.cmak
   COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/spinnerConfig.cmake ${PROJECT_BINARY_DIR}/spinnerConfigVersion.cmake
   DESTINATION ${spinner_cmake_dir})
+
+# For tools/check_layering.py (a ctest test): each library's folder and the libraries it links.
+set(layering "")
+foreach(lib IN LISTS spinner_exported ITEMS spinner_examples_support)
+  get_target_property(type ${lib} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    continue()
+  endif()
+  get_target_property(dir ${lib} SOURCE_DIR)
+  get_target_property(links ${lib} LINK_LIBRARIES)
+  file(RELATIVE_PATH rel ${PROJECT_SOURCE_DIR} ${dir})
+  string(REPLACE ";" " " links "${links}")
+  string(APPEND layering "${lib} ${rel} ${links}\n")
+endforeach()
+file(WRITE ${PROJECT_BINARY_DIR}/spinner_layering.txt "${layering}")

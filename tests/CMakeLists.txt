@@ -14,3 +14,10 @@ add_subdirectory(systems/planning)
 add_subdirectory(systems/estimators)
 add_subdirectory(systems/hardware)
 add_subdirectory(optimization)
+
+# The layering: no library includes examples/ or tests/, and every header a library includes
+# from another library's folder is of a library it links (tools/check_layering.py).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layering_includes_are_declared_dependencies
+  COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tools/check_layering.py ${PROJECT_SOURCE_DIR}
+          ${PROJECT_BINARY_DIR}/spinner_layering.txt)
