@@ -22,9 +22,6 @@
 namespace spinner::systems {
 namespace {
 
-/// Two event times closer than this are the same time (as in the Simulator).
-double TimeTolerance(double t) { return 1e-12 * std::max(1.0, std::abs(t)); }
-
 std::int64_t NowNs() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -201,7 +198,8 @@ class RealtimeExecutor::RunGuard {
 RealtimeExecutor::RealtimeExecutor(const System& system, RealtimeExecutorOptions options,
                                    std::unique_ptr<Context> context)
     : system_(system), options_(std::move(options)),
-      context_(context ? std::move(context) : system.CreateDefaultContext()) {
+      context_(context ? std::move(context) : system.CreateDefaultContext()),
+      events_("RealtimeExecutor"), timer_(this) {
   system_.ValidateContext(*context_);
   if (!context_->is_root()) {
     throw std::invalid_argument("RealtimeExecutor: the context of '" + system.GetPathName() +
@@ -211,26 +209,21 @@ RealtimeExecutor::RealtimeExecutor(const System& system, RealtimeExecutorOptions
     throw std::invalid_argument("RealtimeExecutor: the duration must be finite and >= 0 (or set "
                                 "run_until_stopped)");
   }
-  std::vector<Context*> contexts;
-  context_->AppendLeafContexts(&contexts);
-  for (Context* c : contexts) {
-    const auto* leaf = dynamic_cast<const LeafSystem*>(&c->get_system());
-    if (leaf == nullptr) {
-      throw std::invalid_argument("RealtimeExecutor: system '" + c->get_system().GetPathName() +
-                                  "' is neither a LeafSystem nor a Diagram");
-    }
-    if (c->num_continuous_states() > 0) {
+  events_.Bind(context_.get());
+  events_.set_check_finite(false);  // values reach the hardware blocks as computed
+  events_.set_handler_timer(&timer_);
+  for (const EventEngine::Leaf& leaf : events_.leaves()) {
+    if (leaf.context->num_continuous_states() > 0) {
       throw std::invalid_argument(
-          "RealtimeExecutor: system '" + leaf->GetPathName() + "' has " +
-          std::to_string(c->num_continuous_states()) +
+          "RealtimeExecutor: system '" + leaf.system->GetPathName() + "' has " +
+          std::to_string(leaf.context->num_continuous_states()) +
           " continuous state(s); a real-time executor has nothing to integrate them with. "
           "Replace it with a discrete-time block (or the hardware it models)");
     }
-    if (!leaf->witness_functions().empty()) {
-      throw std::invalid_argument("RealtimeExecutor: system '" + leaf->GetPathName() +
+    if (!leaf.system->witness_functions().empty()) {
+      throw std::invalid_argument("RealtimeExecutor: system '" + leaf.system->GetPathName() +
                                   "' declares witness functions, which need an integrator");
     }
-    leaves_.push_back({leaf, c});
   }
   event_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
   timer_fd_ = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
@@ -266,10 +259,7 @@ int RealtimeExecutor::AddMessageUpdate(const LeafSystem& leaf, UnrestrictedUpdat
   if (messages_.size() >= kMaxMessageEvents) {
     throw std::length_error("RealtimeExecutor: at most 64 message events");
   }
-  int index = -1;
-  for (size_t i = 0; i < leaves_.size(); ++i) {
-    if (leaves_[i].system == &leaf) index = static_cast<int>(i);
-  }
+  const int index = events_.FindLeaf(leaf);
   if (index < 0) {
     throw std::invalid_argument("RealtimeExecutor::AddMessageUpdate: '" + leaf.GetPathName() +
                                 "' is not a leaf of '" + system_.GetPathName() + "'");
@@ -294,39 +284,6 @@ void RealtimeExecutor::Stop() {
   stop_requested_ = true;
   const std::uint64_t one = 1;
   [[maybe_unused]] const ssize_t n = write(event_fd_, &one, sizeof one);
-}
-
-void RealtimeExecutor::CheckInputs() const {
-  for (int i = 0; i < system_.num_input_ports(); ++i) {
-    const InputPort& port = system_.get_input_port(i);
-    if (!port.HasValue(*context_)) {
-      throw std::logic_error("RealtimeExecutor::Run: " + port.GetDescription() +
-                             " has no value; fix it with FixValue before running");
-    }
-  }
-  for (const Leaf& leaf : leaves_) {
-    for (int i = 0; i < leaf.system->num_input_ports(); ++i) {
-      const InputPort& port = leaf.system->get_input_port(i);
-      const InputSlot& slot = port.ResolveSlot(*leaf.context);
-      if (slot.fixed == nullptr && slot.source_port == nullptr) {
-        throw std::logic_error("RealtimeExecutor::Run: " + port.GetDescription() +
-                               " has no value (neither connected nor fixed)");
-      }
-    }
-  }
-}
-
-void RealtimeExecutor::Schedule(double t0) {
-  scheduled_.clear();
-  const double tol = TimeTolerance(t0);
-  for (size_t i = 0; i < leaves_.size(); ++i) {
-    for (const PeriodicEvent& e : leaves_[i].system->periodic_events()) {
-      long long k = std::max(0LL, static_cast<long long>(std::ceil((t0 - e.offset) / e.period)));
-      while (k > 0 && e.time_of(k - 1) >= t0 - tol) --k;
-      while (e.time_of(k) < t0 - tol) ++k;
-      scheduled_.push_back({&e, static_cast<int>(i), k, e.time_of(k)});
-    }
-  }
 }
 
 std::int64_t RealtimeExecutor::WallOf(double t) const {
@@ -366,136 +323,30 @@ void RealtimeExecutor::TimeHandler(std::int64_t start_ns, double period) {
   if (d > period) ++stats_.overruns;
 }
 
-void RealtimeExecutor::RunUnrestrictedFor(int leaf_index, const UnrestrictedUpdateHandler* const* handlers,
-                                          int n, double period, bool commit) {
-  // Compute the leaf's next state from its current one (into its update
-  // buffers); commit only if asked (the caller commits all leaves together).
-  Context& c = *leaves_[static_cast<size_t>(leaf_index)].context;
-  const ContinuousState& x = c.get_continuous_state();
-  Eigen::VectorXd& xc_next = c.continuous_update_buffer();
-  xc_next = x.get_vector();
-  c.discrete_update_buffer().SetFrom(c.get_discrete_state());
-  c.abstract_update_buffer().SetFrom(c.abstract_storage());
-  ContinuousState xc_view(xc_next.data(), x.num_q(), x.num_v(), x.num_z());
-  State next(&xc_view, &c.discrete_update_buffer(), &c.abstract_update_buffer());
-  for (int j = 0; j < n; ++j) {
-    const std::int64_t t0 = NowNs();
-    (*handlers[j])(c, &next);
-    TimeHandler(t0, period);
-  }
-  if (commit) {
-    c.get_mutable_discrete_state().Swap(&c.discrete_update_buffer());
-    c.abstract_storage().Swap(&c.abstract_update_buffer());
-  }
-}
+void RealtimeExecutor::Timer::HandlerStarted() { start_ns_ = NowNs(); }
+
+void RealtimeExecutor::Timer::HandlerFinished(double period) { executor_->TimeHandler(start_ns_, period); }
 
 void RealtimeExecutor::HandleDueEvents(double t) {
   const std::int64_t start = NowNs();
-  const double horizon = t + TimeTolerance(t);
-  due_.clear();
-  for (Scheduled& s : scheduled_) {
-    if (s.time <= horizon) due_.push_back(&s);
-  }
-  if (due_.empty()) return;
+  if (!events_.CollectDue(t)) return;
   lateness_.Record(static_cast<double>(start - WallOf(t)) * 1e-9);
-  for (Scheduled* s : due_) {
+  for (const EventEngine::ScheduledEvent* s : events_.due()) {
     if (start > WallOf(s->event->time_of(s->k + 1))) ++stats_.deadline_misses;
   }
   context_->SetTime(t);
-  ++stats_.event_times;
+  events_.DispatchDue(&stats_);
+  events_.RunPerStepPublishes(&stats_);
 
-  // Unrestricted updates: compute every leaf's next state, then commit all.
-  // due_ is in leaf order (scheduled_ is).
-  int computed_first = -1, computed_last = -1;
-  for (size_t i = 0; i < due_.size();) {
-    if (due_[i]->event->kind != EventKind::kUnrestrictedUpdate) {
-      ++i;
-      continue;
-    }
-    const int leaf = due_[i]->leaf;
-    handlers_.clear();
-    double period = std::numeric_limits<double>::infinity();
-    size_t j = i;
-    for (; j < due_.size() && due_[j]->leaf == leaf; ++j) {
-      if (due_[j]->event->kind != EventKind::kUnrestrictedUpdate) continue;
-      handlers_.push_back(&due_[j]->event->unrestricted);
-      period = std::min(period, due_[j]->event->period);
-    }
-    RunUnrestrictedFor(leaf, handlers_.data(), static_cast<int>(handlers_.size()), period, false);
-    stats_.unrestricted_updates += static_cast<long long>(handlers_.size());
-    if (computed_first < 0) computed_first = static_cast<int>(i);
-    computed_last = static_cast<int>(j);
-    i = j;
-  }
-  if (computed_first >= 0) {
-    int last = -1;
-    for (int i = computed_first; i < computed_last; ++i) {
-      const Scheduled* s = due_[static_cast<size_t>(i)];
-      if (s->event->kind != EventKind::kUnrestrictedUpdate || s->leaf == last) continue;
-      last = s->leaf;
-      Context& c = *leaves_[static_cast<size_t>(s->leaf)].context;
-      c.get_mutable_discrete_state().Swap(&c.discrete_update_buffer());
-      c.abstract_storage().Swap(&c.abstract_update_buffer());
-    }
-  }
-
-  // Discrete updates: same, into the discrete update buffers.
-  bool any_discrete = false;
-  for (size_t i = 0; i < due_.size();) {
-    if (due_[i]->event->kind != EventKind::kDiscreteUpdate) {
-      ++i;
-      continue;
-    }
-    any_discrete = true;
-    const int leaf = due_[i]->leaf;
-    Context& c = *leaves_[static_cast<size_t>(leaf)].context;
-    DiscreteValues& next = c.discrete_update_buffer();
-    next.SetFrom(c.get_discrete_state());
-    size_t j = i;
-    for (; j < due_.size() && due_[j]->leaf == leaf; ++j) {
-      if (due_[j]->event->kind != EventKind::kDiscreteUpdate) continue;
-      const std::int64_t t0 = NowNs();
-      due_[j]->event->discrete(c, &next);
-      TimeHandler(t0, due_[j]->event->period);
-      ++stats_.discrete_updates;
-    }
-    i = j;
-  }
-  if (any_discrete) {
-    int last = -1;
-    for (Scheduled* s : due_) {
-      if (s->event->kind != EventKind::kDiscreteUpdate || s->leaf == last) continue;
-      last = s->leaf;
-      Context& c = *leaves_[static_cast<size_t>(s->leaf)].context;
-      c.get_mutable_discrete_state().Swap(&c.discrete_update_buffer());
-    }
-  }
-
-  // Publishes see the updated state.
-  for (Scheduled* s : due_) {
-    if (s->event->kind != EventKind::kPublish) continue;
-    const std::int64_t t0 = NowNs();
-    s->event->publish(*leaves_[static_cast<size_t>(s->leaf)].context);
-    TimeHandler(t0, s->event->period);
-    ++stats_.publishes;
-  }
-  for (const auto& [handler, c] : per_step_) {
-    (*handler)(*c);
-    ++stats_.per_step_publishes;
-  }
-
-  // Next occurrences.
+  // Next occurrences; with kSkipToNext, none that is already late.
   const std::int64_t now = NowNs();
-  for (Scheduled* s : due_) {
-    ++s->k;
-    if (options_.miss_policy == MissPolicy::kSkipToNext) {
-      while (WallOf(s->event->time_of(s->k)) < now) {
-        const double ts = s->event->time_of(s->k);
-        if (!std::isfinite(t_end_) || ts < t_end_ - TimeTolerance(t_end_)) ++stats_.skipped_events;
-        ++s->k;
-      }
+  events_.AdvanceDue();
+  if (options_.miss_policy != MissPolicy::kSkipToNext) return;
+  for (EventEngine::ScheduledEvent* s : events_.due()) {
+    while (WallOf(s->time) < now) {
+      if (!std::isfinite(t_end_) || s->time < t_end_ - EventTimeTolerance(t_end_)) ++stats_.skipped_events;
+      s->Advance();
     }
-    s->time = s->event->time_of(s->k);
   }
 }
 
@@ -515,8 +366,8 @@ void RealtimeExecutor::RunPendingMessages() {
       m.handler(*context_);
       TimeHandler(start, std::numeric_limits<double>::infinity());
     } else {
-      const UnrestrictedUpdateHandler* h = &m.update;
-      RunUnrestrictedFor(m.leaf, &h, 1, std::numeric_limits<double>::infinity(), true);
+      const EventEngine::UpdateCall call{m.leaf, &m.update, std::numeric_limits<double>::infinity()};
+      events_.RunUnrestricted(&call, 1, nullptr);
     }
     ++stats_.message_events;
   }
@@ -529,23 +380,12 @@ void RealtimeExecutor::Finish(StopReason reason) {
 }
 
 StopReason RealtimeExecutor::Run() {
-  CheckInputs();
+  events_.CheckInputs("RealtimeExecutor::Run", "running");
   stats_ = RealtimeStats{};
   lateness_.Clear();
   message_latency_.Clear();
   stop_reason_ = StopReason::kNotStopped;
   stop_signal_ = 0;
-  // Preallocate everything the loop uses.
-  per_step_.clear();
-  for (const Leaf& leaf : leaves_) {
-    for (const PublishHandler& h : leaf.system->per_step_publish_events()) per_step_.emplace_back(&h, leaf.context);
-  }
-  size_t max_events = 0;
-  for (const Leaf& leaf : leaves_) {
-    max_events += leaf.system->periodic_events().size() + leaf.system->initialization_events().size();
-  }
-  due_.reserve(max_events);
-  handlers_.reserve(max_events + 1);
 
   RunGuard guard(this);
   struct ConsumeStop {
@@ -555,28 +395,14 @@ StopReason RealtimeExecutor::Run() {
   try {
     if (!initialized_) {
       // Initialization events: simultaneous unrestricted updates at t_start.
-      for (size_t i = 0; i < leaves_.size(); ++i) {
-        const auto& init = leaves_[i].system->initialization_events();
-        if (init.empty()) continue;
-        handlers_.clear();
-        for (const UnrestrictedUpdateHandler& h : init) handlers_.push_back(&h);
-        RunUnrestrictedFor(static_cast<int>(i), handlers_.data(), static_cast<int>(handlers_.size()),
-                           std::numeric_limits<double>::infinity(), false);
-        stats_.initialization_events += static_cast<long long>(handlers_.size());
-      }
-      for (size_t i = 0; i < leaves_.size(); ++i) {
-        if (leaves_[i].system->initialization_events().empty()) continue;
-        Context& c = *leaves_[i].context;
-        c.get_mutable_discrete_state().Swap(&c.discrete_update_buffer());
-        c.abstract_storage().Swap(&c.abstract_update_buffer());
-      }
+      events_.RunInitializationEvents(&stats_);
       initialized_ = true;
     }
     t_start_ = context_->get_time();
     t_end_ = options_.run_until_stopped ? std::numeric_limits<double>::infinity()
                                         : t_start_ + options_.duration;
     const double t_end = t_end_;
-    Schedule(t_start_);
+    events_.Schedule(t_start_);
     wall_start_ns_ = NowNs();
     for (;;) {
       if (options_.handle_signals && g_signal_received.load() != 0) {
@@ -592,9 +418,8 @@ StopReason RealtimeExecutor::Run() {
         RunPendingMessages();
         continue;  // re-check stops
       }
-      double t_next = std::numeric_limits<double>::infinity();
-      for (const Scheduled& s : scheduled_) t_next = std::min(t_next, s.time);
-      if (!options_.run_until_stopped && t_next >= t_end - TimeTolerance(t_end)) {
+      const double t_next = events_.NextEventTime();
+      if (!options_.run_until_stopped && t_next >= t_end - EventTimeTolerance(t_end)) {
         // No periodic event left before the end: wait for messages until then.
         const std::int64_t end_ns = WallOf(t_end);
         if (NowNs() >= end_ns) {

@@ -4,7 +4,7 @@
 /// (CLOCK_MONOTONIC), for hardware. The same diagram the Simulator runs; only
 /// the executor (and the blocks at the diagram's edges) change.
 ///
-/// Semantics, kept identical to the Simulator's event handling:
+/// Semantics: the Simulator's event handling, from the same EventEngine:
 ///  - periodic events fire at nominal times t_k = offset + k * period (from k,
 ///    never accumulated); the context's time is set to the nominal t_k, and the
 ///    event is started at the absolute wall deadline w0 + (t_k - t_start)
@@ -15,6 +15,8 @@
 ///    then all publishes; then the per-step publishes (each event time is a
 ///    "step": there is nothing to integrate);
 ///  - initialization events run once, at the start of the first Run();
+///  - unlike the Simulator, updates are not checked for NaN or infinity: the
+///    values reach the blocks at the diagram's edges as computed;
 ///  - events due exactly at the end of the duration are not run (like
 ///    Simulator::AdvanceTo).
 ///
@@ -34,8 +36,8 @@
 /// cases but the duration the safe_state callback runs before Run() returns
 /// (or rethrows the handler's exception).
 ///
-/// The loop does not allocate: buffers are reserved in Run() before the
-/// first event, and jitter is kept in fixed-size histograms.
+/// The loop does not allocate: the engine's buffers are sized at construction,
+/// and jitter is kept in fixed-size histograms.
 
 #include <array>
 #include <atomic>
@@ -45,6 +47,7 @@
 #include <string>
 #include <vector>
 
+#include "spinner/diagrams/event_engine.h"
 #include "spinner/systems/framework/context.h"
 #include "spinner/systems/framework/leaf_system.h"
 #include "spinner/systems/framework/system.h"
@@ -79,13 +82,9 @@ struct LatencySummary {
   double p50 = 0.0, p99 = 0.0, max = 0.0, mean = 0.0;
 };
 
-struct RealtimeStats {
-  long long event_times = 0;            ///< distinct nominal times handled
-  long long unrestricted_updates = 0;   ///< periodic handler calls, by kind
-  long long discrete_updates = 0;
-  long long publishes = 0;
-  long long per_step_publishes = 0;
-  long long initialization_events = 0;
+/// The event counts (EventCounts: event times, periodic updates and publishes, per-step
+/// publishes, initialization events) and what only the executor counts.
+struct RealtimeStats : EventCounts {
   long long message_events = 0;         ///< message-triggered handler runs
   /// An event time started after the next occurrence of one of its events
   /// was already due (counted once per event).
@@ -193,30 +192,27 @@ class RealtimeExecutor {
   const RealtimeExecutorOptions& options() const { return options_; }
 
  private:
-  struct Leaf {
-    const LeafSystem* system;
-    Context* context;
-  };
-  struct Scheduled {
-    const PeriodicEvent* event;
-    int leaf;
-    long long k;
-    double time;
-  };
   struct Message {
     MessageHandler handler;            // or:
     int leaf = -1;                     // an unrestricted update of this leaf
     UnrestrictedUpdateHandler update;
   };
   class RunGuard;
+  /// Times every handler the event engine runs.
+  class Timer final : public EventEngine::HandlerTimer {
+   public:
+    explicit Timer(RealtimeExecutor* executor) : executor_(executor) {}
+    void HandlerStarted() override;
+    void HandlerFinished(double period) override;
 
-  void CheckInputs() const;
-  void Schedule(double t_start);
+   private:
+    RealtimeExecutor* executor_;
+    std::int64_t start_ns_ = 0;
+  };
+
   std::int64_t WallOf(double t) const;  // nominal time -> CLOCK_MONOTONIC ns
   void WaitUntil(std::int64_t deadline_ns);
   void HandleDueEvents(double t);
-  void RunUnrestrictedFor(int leaf, const UnrestrictedUpdateHandler* const* handlers, int n,
-                          double period, bool commit);
   void RunPendingMessages();
   void TimeHandler(std::int64_t start_ns, double period);
   void Finish(StopReason reason);
@@ -224,9 +220,8 @@ class RealtimeExecutor {
   const System& system_;
   RealtimeExecutorOptions options_;
   std::unique_ptr<Context> context_;
-  std::vector<Leaf> leaves_;
-  std::vector<Scheduled> scheduled_;
-  std::vector<std::pair<const PublishHandler*, const Context*>> per_step_;
+  EventEngine events_;
+  Timer timer_;
   std::vector<Message> messages_;
   std::array<std::atomic<std::int64_t>, kMaxMessageEvents> notify_time_ns_{};
   std::atomic<std::uint64_t> pending_{0};
@@ -238,9 +233,6 @@ class RealtimeExecutor {
   double t_start_ = 0.0;
   double t_end_ = 0.0;
   std::int64_t wall_start_ns_ = 0;
-  // Reused per event time (reserved in Run(): no allocation in the loop).
-  std::vector<Scheduled*> due_;
-  std::vector<const UnrestrictedUpdateHandler*> handlers_;
   RealtimeStats stats_;
   LatencyHistogram lateness_;
   LatencyHistogram message_latency_;

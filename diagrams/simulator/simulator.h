@@ -26,6 +26,9 @@
 ///         if a witness crossed: run its handlers (unrestricted updates at t),
 ///           Reinitialize the integrator, and re-plan t_next
 /// @endcode
+/// The event part (collection, scheduling, the simultaneous updates) is the
+/// EventEngine's, which the RealtimeExecutor shares; the Simulator adds the
+/// integration, the witnesses and the integrator restarts.
 /// Re-initialization is selective: after updates, the integrator restarts
 /// only if a leaf whose state can reach a time derivative (through the
 /// wiring: its own derivatives, or outputs feeding a leaf with continuous
@@ -41,6 +44,7 @@
 #include <memory>
 #include <vector>
 
+#include "spinner/diagrams/event_engine.h"
 #include "spinner/diagrams/simulator/integrator.h"
 #include "spinner/systems/framework/context.h"
 #include "spinner/systems/framework/leaf_system.h"
@@ -48,15 +52,11 @@
 
 namespace spinner::systems {
 
-struct SimulatorStatistics {
+/// The event counts (EventCounts: event times, periodic updates and publishes, per-step
+/// publishes, initialization events) and what only the Simulator counts.
+struct SimulatorStatistics : EventCounts {
   long long steps = 0;                  ///< integrator steps taken
-  long long unrestricted_updates = 0;   ///< handler calls
-  long long discrete_updates = 0;
-  long long publishes = 0;              ///< periodic publish handler calls
-  long long per_step_publishes = 0;
-  long long initialization_events = 0;
-  long long event_times = 0;            ///< distinct times at which events were handled
-  long long witness_events = 0;         ///< witness crossings handled
+  long long witness_events = 0;         ///< witness handler calls
   long long integrator_restarts = 0;    ///< Reinitialize calls after events
   long long restarts_avoided = 0;       ///< updates that could not change the derivatives
   long long events_handled() const {
@@ -101,35 +101,10 @@ class Simulator {
   const SimulatorStatistics& get_statistics() const { return stats_; }
 
  private:
-  struct Leaf {
-    const LeafSystem* system;
-    Context* context;
-  };
-  struct Scheduled {
-    const PeriodicEvent* event;
-    int leaf;
-    long long k;
-    double time;
-  };
-  /// One unrestricted-update handler call: a leaf and the handler.
-  struct UpdateCall {
-    int leaf;
-    const UnrestrictedUpdateHandler* handler;
-  };
   class Witnesses;
-  void CollectLeaves();
   void MarkDerivativeDependencies();
-  void CheckInputs() const;
-  void Schedule(double t0);
   bool HandleDueEvents();
-  /// Runs the calls (grouped by leaf) simultaneously; returns true if a leaf
-  /// that can reach a derivative changed state.
-  bool RunUnrestricted(const std::vector<UpdateCall>& calls, long long* counter);
-  bool RunDiscrete(const std::vector<Scheduled*>& due);
   bool HandleWitnesses();
-  void CheckDiscreteFinite(const Leaf& leaf, const DiscreteValues& values) const;
-  double NextEventTime() const;
-  void PerStepPublish();
   void RestartIntegratorIf(bool needed);
 
   const System& system_;
@@ -137,15 +112,9 @@ class Simulator {
   std::unique_ptr<Integrator> integrator_;
   std::function<void(const Context&)> monitor_;
   bool initialized_ = false;
-  std::vector<Leaf> leaves_;
-  std::vector<bool> reaches_derivatives_;  // per leaf
-  std::vector<Scheduled> scheduled_;
-  std::vector<std::pair<const PublishHandler*, const Context*>> per_step_;
+  EventEngine events_;
   std::unique_ptr<Witnesses> witnesses_;
-  // Reused buffers: never reallocated in steady state.
-  std::vector<Scheduled*> due_;
-  std::vector<Scheduled*> due_kind_;
-  std::vector<UpdateCall> calls_;
+  std::vector<EventEngine::UpdateCall> witness_calls_;  // reused: never reallocated in steady state
   SimulatorStatistics stats_;
 };
 

@@ -1,4 +1,4 @@
-// RealtimeExecutor (issue 8, item 1): refusal of continuous state, periodic
+// RealtimeExecutor: refusal of continuous state, periodic
 // timing against the wall clock, event ordering, message events, stopping on
 // exceptions and signals, and statistics. Timing bounds are generous on
 // purpose: a loaded CI machine must not flake these; counts and ordering are
