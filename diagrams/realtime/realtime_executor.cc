@@ -54,52 +54,6 @@ extern "C" void SpinnerRealtimeSignalHandler(int signo) {
 
 }  // namespace
 
-// --- LatencyHistogram ---------------------------------------------------------
-
-void LatencyHistogram::Record(double seconds) {
-  if (!(seconds >= 0.0)) seconds = 0.0;  // early (or NaN): the zero bin
-  const double b = seconds / kBinWidth;
-  const int bin = b >= kBins ? kBins : static_cast<int>(b);
-  ++bins_[static_cast<size_t>(bin)];
-  ++count_;
-  sum_ += seconds;
-  max_ = std::max(max_, seconds);
-}
-
-void LatencyHistogram::Clear() {
-  bins_.fill(0);
-  count_ = 0;
-  max_ = 0.0;
-  sum_ = 0.0;
-}
-
-double LatencyHistogram::Quantile(double q) const {
-  if (count_ == 0) return 0.0;
-  q = std::clamp(q, 0.0, 1.0);
-  const long long rank = std::max(1LL, static_cast<long long>(std::ceil(q * static_cast<double>(count_))));
-  long long seen = 0;
-  for (int i = 0; i <= kBins; ++i) {
-    seen += bins_[static_cast<size_t>(i)];
-    if (seen >= rank) {
-      if (i == kBins) return max_;
-      return std::min(max_, (i + 1) * kBinWidth);
-    }
-  }
-  return max_;
-}
-
-namespace {
-LatencySummary Summarize(const LatencyHistogram& h) {
-  LatencySummary s;
-  s.count = h.count();
-  s.p50 = h.Quantile(0.50);
-  s.p99 = h.Quantile(0.99);
-  s.max = h.max();
-  s.mean = h.mean();
-  return s;
-}
-}  // namespace
-
 const char* to_string(StopReason reason) {
   switch (reason) {
     case StopReason::kNotStopped: return "not stopped";
@@ -375,8 +329,8 @@ void RealtimeExecutor::RunPendingMessages() {
 
 void RealtimeExecutor::Finish(StopReason reason) {
   stop_reason_ = reason;
-  stats_.lateness = Summarize(lateness_);
-  stats_.message_latency = Summarize(message_latency_);
+  stats_.lateness = lateness_.Summarize();
+  stats_.message_latency = message_latency_.Summarize();
 }
 
 StopReason RealtimeExecutor::Run() {

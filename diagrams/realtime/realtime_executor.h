@@ -37,7 +37,7 @@
 /// (or rethrows the handler's exception).
 ///
 /// The loop does not allocate: the engine's buffers are sized at construction,
-/// and jitter is kept in fixed-size histograms.
+/// and jitter is kept in fixed-size histograms (LatencyHistogram).
 
 #include <array>
 #include <atomic>
@@ -48,39 +48,12 @@
 #include <vector>
 
 #include "spinner/diagrams/event_engine.h"
+#include "spinner/diagrams/realtime/latency_histogram.h"
 #include "spinner/systems/framework/context.h"
 #include "spinner/systems/framework/leaf_system.h"
 #include "spinner/systems/framework/system.h"
 
 namespace spinner::systems {
-
-/// Latency histogram: 1 us bins up to 50 ms, plus an overflow bin; the
-/// maximum and the mean are exact. Fixed size: recording never allocates.
-class LatencyHistogram {
- public:
-  static constexpr int kBins = 50000;            ///< [i, i+1) microseconds
-  static constexpr double kBinWidth = 1e-6;      ///< seconds
-  void Record(double seconds);
-  void Clear();
-  long long count() const { return count_; }
-  double max() const { return max_; }
-  double mean() const { return count_ > 0 ? sum_ / static_cast<double>(count_) : 0.0; }
-  /// The q-quantile (0 <= q <= 1), in seconds: the upper edge of the bin that
-  /// holds it, clamped to max() (so p50 <= p99 <= max always holds). 0 if empty.
-  double Quantile(double q) const;
-
- private:
-  std::array<std::uint32_t, kBins + 1> bins_{};
-  long long count_ = 0;
-  double max_ = 0.0;
-  double sum_ = 0.0;
-};
-
-/// A latency distribution, in seconds.
-struct LatencySummary {
-  long long count = 0;
-  double p50 = 0.0, p99 = 0.0, max = 0.0, mean = 0.0;
-};
 
 /// The event counts (EventCounts: event times, periodic updates and publishes, per-step
 /// publishes, initialization events) and what only the executor counts.

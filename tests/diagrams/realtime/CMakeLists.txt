@@ -1,11 +1,13 @@
 # tests/diagrams/realtime
 
-# The real-time executor (issue 8, item 1).
+# The real-time executor.
 spinner_test(NAME realtime_test SOURCES realtime_executor_test.cc
   DEPS spinner_realtime spinner_diagrams)
 # The loop allocates nothing (replaces the global operator new: its own binary).
 spinner_test(NAME realtime_limit_malloc_test SOURCES realtime_limit_malloc_test.cc
   DEPS spinner_realtime spinner_diagrams)
-# FdNotifier: a readable socket wakes a message event (issue 8, the event-driven chain).
+# FdNotifier: a readable socket wakes a message event.
 spinner_test(NAME realtime_fd_notifier_test SOURCES fd_notifier_test.cc
   DEPS spinner_realtime spinner_diagrams)
+# LatencyHistogram against hand-computed quantiles.
+spinner_test(NAME latency_histogram_test SOURCES latency_histogram_test.cc DEPS spinner_realtime)

@@ -371,17 +371,5 @@ TEST(RealtimeExecutorTest, StopBeforeRunReturnsAtOnceAndIsConsumed) {
   EXPECT_EQ(safe_calls, 1);  // not called when the duration elapses
 }
 
-TEST(LatencyHistogramTest, QuantilesAreOrderedAndClamped) {
-  LatencyHistogram h;
-  EXPECT_EQ(h.Quantile(0.5), 0.0);
-  for (int i = 1; i <= 100; ++i) h.Record(i * 1e-6 + 0.5e-6);
-  EXPECT_NEAR(h.Quantile(0.5), 51e-6, 1e-12);
-  EXPECT_NEAR(h.Quantile(0.99), 100e-6, 1e-12);
-  EXPECT_NEAR(h.max(), 100.5e-6, 1e-15);
-  h.Record(1.0);  // overflow bin
-  EXPECT_EQ(h.Quantile(1.0), 1.0);
-  EXPECT_LE(h.Quantile(0.99), h.max());
-}
-
 }  // namespace
 }  // namespace spinner::systems
