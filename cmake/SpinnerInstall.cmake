@@ -19,9 +19,10 @@ add_library(spinner::spinner ALIAS spinner_all)
 install(TARGETS ${spinner_exported} spinner_all EXPORT spinnerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# internal/ folders hold headers that include a dependency's own (SUNDIALS): not installed.
 install(DIRECTORY common systems diagrams physics optimization study
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/spinner
-  FILES_MATCHING PATTERN "*.h")
+  FILES_MATCHING PATTERN "*.h" PATTERN "internal" EXCLUDE)
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spinner/configs
   FILES_MATCHING PATTERN "*.yaml")
 

@@ -1,7 +1,9 @@
 #pragma once
 /// @file
 /// ArkodeIntegrator: SUNDIALS ARKODE (adaptive one-step Runge-Kutta) behind
-/// the Integrator interface.
+/// the Integrator interface. What it shares with CvodeIntegrator (set-up, the
+/// step, restarts, witnesses, projection, errors) is SundialsIntegrator's; see
+/// there.
 ///
 /// | method            | name                | ARKODE table (stages_embedding_order) |
 /// | ----------------- | ------------------- | ------------------------------------- |
@@ -25,28 +27,21 @@
 /// landing exactly on the target (ARKODE returns its interpolant at t_target,
 /// within 4 unit roundoffs of its internal time).
 ///
-/// Restarts: Reinitialize() (or a change of the context since the integrator
-/// last wrote it, detected by Context::epoch()) makes the next step restart
-/// ARKODE from the context's time and state with ERKStepReset/ARKStepReset,
-/// which keeps all memory, options and counters. A one-step method has no
-/// history to rebuild, so the restart does not ask ARKODE to estimate a first
-/// step: it starts from the step the controller would take after the last one
-/// (from that step's error estimate; VariableStepSettings::initial_step if
-/// set). So a restart costs one derivative evaluation (the first stage, which
-/// an FSAL method would otherwise reuse), and for "arkode-dirk" a Newton
-/// matrix rebuild. Measured with a restart every 5 ms: the same steps as
-/// without restarts, +1 evaluation per restart (ERK) or +7.5 (DIRK, 2 states).
+/// Restarts (ERKStepReset/ARKStepReset from the context's time and state) keep
+/// all memory, options and counters. A one-step method has no history to
+/// rebuild, so a restart does not ask ARKODE to estimate a first step: it
+/// starts from the step the controller would take after the last one (from
+/// that step's error estimate; VariableStepSettings::initial_step if set). So
+/// a restart costs one derivative evaluation (the first stage, which an FSAL
+/// method would otherwise reuse), and for "arkode-dirk" a Newton matrix
+/// rebuild.
 ///
 /// Projection (System::HasStateProjection): applied after every accepted step
 /// to the state written to the context (what every block sees), as for CVODE.
-/// ARKODE's own solution keeps its stages and drifts within its error
-/// control; when its constraint error reaches sqrt(rtol) the integrator
-/// restarts ARKODE from the projected state. Projecting ARKODE's solution
-/// itself (its post-processing hook) was measured first: the same errors,
-/// but every projected step invalidates the FSAL stage, so Dormand-Prince
-/// took 14-17% more derivative evaluations on the spinning rigid body of the
-/// accuracy study. Integrator::max_constraint_error() is the largest
-/// constraint error seen before a projection.
+/// ARKODE's own solution keeps its stages. Projecting ARKODE's solution itself
+/// (its post-processing hook) would invalidate the FSAL stage at every
+/// projected step, costing Dormand-Prince an evaluation per step for the same
+/// errors.
 ///
 /// Two SUNDIALS 6.4.1 defects are worked around (see the .cc): ERKStep reuses
 /// the last stage as the next first stage whenever c_s = 1 even if the table
@@ -54,23 +49,12 @@
 /// and ARKStep keeps a stale Newton matrix when a step is shortened to land on
 /// a stop time (errors 30-100x the tolerance on that step).
 ///
-/// Failures throw std::runtime_error naming the integrator, ARKODE's flag name,
-/// the time and ARKODE's message; exceptions thrown by the system in the
-/// right-hand side are carried across ARKODE and rethrown unchanged. After
-/// either, the context holds the last accepted time and state.
-///
-/// Witness functions (Integrator::set_witnesses) are located by ARKODE's root
-/// finding (ERKStepRootInit / ARKStepRootInit, with each witness's
-/// direction): a step that crosses one ends at the crossing and the next step
-/// restarts there.
-///
-/// Steps allocate nothing. SUNDIALS types stay in the .cc file.
+/// Witness functions are located by ARKODE's root finding (ERKStepRootInit /
+/// ARKStepRootInit).
 
-#include <memory>
 #include <string>
 
-#include "spinner/diagrams/simulator/integrator.h"
-#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/sundials_integrator.h"
 
 namespace spinner::systems {
 
@@ -84,7 +68,7 @@ enum class ArkodeMethod {
   kDirk
 };
 
-class ArkodeIntegrator final : public Integrator {
+class ArkodeIntegrator final : public SundialsIntegrator {
  public:
   /// Throws std::invalid_argument if the settings are invalid (see
   /// ValidateVariableStepSettings); atol_per_state's size is checked in
@@ -96,22 +80,16 @@ class ArkodeIntegrator final : public Integrator {
   /// See the table in the file comment.
   std::string name() const override;
   ArkodeMethod method() const { return method_; }
-  const VariableStepSettings& settings() const { return settings_; }
   /// True for the implicit (ARKStep) method.
   bool is_implicit() const { return method_ == ArkodeMethod::kDirk; }
 
-  /// The size of the last accepted step (0 before the first).
-  double last_step_size() const;
-
  private:
-  void DoInitialize() override;
-  double DoStep(double t_target) override;
-  void DoReinitialize() override;
+  void CreateSolver(Core* core) override;
+  void ConfigureSolver(Core* core) override;
+  void ReadCounters(const Core& core, SolverCounters* counters) override;
+  double RestartStep(const Core& core) override;
 
-  struct Impl;
   ArkodeMethod method_;
-  VariableStepSettings settings_;
-  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace spinner::systems

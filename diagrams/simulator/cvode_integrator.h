@@ -2,6 +2,8 @@
 /// @file
 /// CvodeIntegrator: SUNDIALS CVODE (variable order, variable step linear
 /// multistep) behind the Integrator interface. Names "cvode-bdf", "cvode-adams".
+/// What it shares with ArkodeIntegrator (set-up, the step, restarts, witnesses,
+/// projection, errors) is SundialsIntegrator's; see there.
 ///
 /// - BDF (orders 1-5, for stiff systems): Newton iteration with a dense
 ///   difference-quotient Jacobian (SUNMatrix dense + SUNLinSol dense).
@@ -16,57 +18,32 @@
 /// lands exactly on the target (CVODE then returns its interpolant at t_target,
 /// within 4 unit roundoffs of its internal time).
 ///
-/// Restarts: Reinitialize() marks the solver for a restart (CVodeReInit from
-/// the context's time and state) that happens at the next step, so several
-/// notices at one time cost one restart. The integrator also restarts on its
-/// own if the context changed since it last wrote it (Context::epoch(): the
-/// state, time or anything else edited by hand or by an event). A restart
-/// reuses all memory, but CVODE starts again at order 1, from 0.2x the step it
-/// was taking (VariableStepSettings::initial_step if set). Measured on an
-/// oscillator at rtol 1e-6 with a restart every 5 ms: 3 steps and 7.5
-/// (BDF) or 6 (Adams) derivative evaluations per 5 ms instead of 1 and 1,
-/// and, since every order-1 step commits a local error near the tolerance,
-/// a global error 1000x (BDF) or 100x (Adams) larger. For systems with
-/// frequent discontinuities ARKODE restarts far more cheaply.
+/// Restarts (CVodeReInit from the context's time and state) reuse all memory,
+/// but CVODE starts again at order 1: its first step is 0.2x the step it was
+/// taking (VariableStepSettings::initial_step if set). Several notices at one
+/// time cost one restart. Every order-1 step after a restart commits a local
+/// error near the tolerance, so frequent restarts cost CVODE both steps and
+/// accuracy; for systems with frequent discontinuities ARKODE restarts far
+/// more cheaply.
 ///
-/// Projection (System::HasStateProjection): by default the integrator
-/// projects the state it writes to the context after every accepted step,
-/// which leaves CVODE's history unprojected: the internal solution drifts as
-/// an unprojected one would (within the error tolerance), and when its
-/// constraint error exceeds sqrt(rtol) the integrator restarts CVODE from the
-/// projected state. With VariableStepSettings::cvode_projection_function (BDF
-/// only; CVODE refuses it with Adams), CVODE's projection interface
-/// (CVodeSetProjFn) applies System::ProjectState to every corrected step
-/// before the error test and the correction enters CVODE's history; it
-/// measured less accurate (see the setting). Either way
-/// Integrator::max_constraint_error() is the largest constraint error seen
-/// before a projection.
+/// Projection (System::HasStateProjection): by default the state written to
+/// the context is projected after every accepted step (as for every method).
+/// With VariableStepSettings::cvode_projection_function (BDF only; CVODE
+/// refuses it with Adams), CVODE's projection interface (CVodeSetProjFn)
+/// applies System::ProjectState to every corrected step before the error test,
+/// and the correction enters CVODE's history (see the setting).
 ///
-/// Failures (convergence, error test, too much accuracy asked, ...) throw
-/// std::runtime_error naming the integrator, CVODE's flag name, the time and
-/// CVODE's message. An exception thrown by the system inside the right-hand
-/// side (e.g. the NaN check of System::CalcTimeDerivatives) is carried across
-/// CVODE and rethrown unchanged. After either, the context holds the last
-/// accepted time and state and the next step restarts CVODE.
-///
-/// Witness functions (Integrator::set_witnesses) are located by CVODE's root
-/// finding (CVodeRootInit, with each witness's direction): a step that
-/// crosses one ends at the crossing and the next step restarts there.
-///
-/// Steps allocate nothing (N_Vectors and matrices are made in Initialize).
-/// SUNDIALS types stay in the .cc file.
+/// Witness functions are located by CVODE's root finding (CVodeRootInit).
 
-#include <memory>
 #include <string>
 
-#include "spinner/diagrams/simulator/integrator.h"
-#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/sundials_integrator.h"
 
 namespace spinner::systems {
 
 enum class CvodeMethod { kBdf, kAdams };
 
-class CvodeIntegrator final : public Integrator {
+class CvodeIntegrator final : public SundialsIntegrator {
  public:
   /// Throws std::invalid_argument if the settings are invalid (see
   /// ValidateVariableStepSettings); atol_per_state's size is checked in
@@ -78,25 +55,18 @@ class CvodeIntegrator final : public Integrator {
   /// "cvode-bdf" or "cvode-adams".
   std::string name() const override;
   CvodeMethod method() const { return method_; }
-  const VariableStepSettings& settings() const { return settings_; }
 
-  /// The size of the last accepted internal step (0 before the first).
-  double last_step_size() const;
   /// The method order CVODE used in the last step (0 before the first).
-  int last_order() const;
-  /// Restarts of CVODE made to put its Adams history back on the manifold
-  /// (see the file comment); not counted as reinitializations.
-  long long projection_restarts() const;
+  int last_order() const { return last_order_; }
 
  private:
-  void DoInitialize() override;
-  double DoStep(double t_target) override;
-  void DoReinitialize() override;
+  void CreateSolver(Core* core) override;
+  void ConfigureSolver(Core* core) override;
+  void ReadCounters(const Core& core, SolverCounters* counters) override;
+  double RestartStep(const Core& core) override;
 
-  struct Impl;
   CvodeMethod method_;
-  VariableStepSettings settings_;
-  std::unique_ptr<Impl> impl_;
+  int last_order_ = 0;
 };
 
 }  // namespace spinner::systems

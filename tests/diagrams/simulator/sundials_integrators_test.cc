@@ -147,7 +147,7 @@ INSTANTIATE_TEST_SUITE_P(Sundials, AdaptiveTest, ::testing::ValuesIn(kAdaptive),
                            return s;
                          });
 
-// What "converges with the tolerance" means (issue 3's acceptance, after
+// What "converges with the tolerance" means (the acceptance criterion, after
 // Drake's integrator tests): the achieved error falls with every tightening
 // of the tolerance until round-off, and stays within 100x the tolerance.
 //

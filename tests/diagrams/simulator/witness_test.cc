@@ -84,7 +84,7 @@ TEST(WitnessTest, BouncingBallImpactTimesRk4) {
 }
 
 // CVODE and ARKODE locate the crossings with their own root finding: the
-// issue's criterion is the closed-form impact times to 1e-8 s.
+// criterion is the closed-form impact times to 1e-8 s.
 class SundialsWitnessTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(SundialsWitnessTest, BouncingBallImpactTimes) { ExpectImpactsMatch(GetParam(), 1e-10, 1e-8); }
