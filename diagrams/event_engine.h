@@ -1,10 +1,9 @@
 #pragma once
 /// @file
-/// EventEngine: the event handling that the Simulator and the RealtimeExecutor share -- which
-/// events a diagram has, when each is due, and how the events due at one time run. What is
-/// specific to a runner stays with it: the Simulator integrates between event times, locates
-/// witness crossings and restarts its integrator; the RealtimeExecutor waits on the clock,
-/// runs message events and commands the safe state.
+/// EventEngine: the event handling the Simulator and the RealtimeExecutor share -- which events a
+/// diagram has, when each is due, and how the events due at one time run. The rest stays with the
+/// runner: the Simulator integrates, locates witness crossings and restarts its integrator; the
+/// RealtimeExecutor waits on the clock, runs message events and commands the safe state.
 ///
 /// Collection (Bind): the leaves of a root context in the diagram's order, and from each leaf
 /// its periodic events (discrete update, unrestricted update, publish), its per-step publishes
@@ -31,12 +30,13 @@
 /// Updates at one time are simultaneous: every handler reads the state as it was before any
 /// handler of its kind ran (compute, then commit), so two blocks that read each other's
 /// discrete state both see the old values. RunInitializationEvents runs the initialization
-/// events the same way, as unrestricted updates. A handler that throws leaves every state
-/// uncommitted and the due events not advanced; calls before it are counted.
+/// events the same way, as unrestricted updates. A handler that throws leaves the updates of
+/// its kind uncommitted (those of an earlier kind at that time stay committed) and the due
+/// events not advanced; the calls before it are counted.
 ///
 /// Checks: with check_finite (the default), an update that writes a NaN or an infinity throws
 /// std::runtime_error naming the system, the state group and index and the time, before any
-/// leaf's update is committed. Tracked leaves (set_tracked_leaves): DispatchDue and
+/// leaf's update of that kind is committed. Tracked leaves (set_tracked_leaves): DispatchDue and
 /// RunUnrestricted report whether the update changed the state of any of them (the Simulator
 /// tracks the leaves whose state can reach a time derivative, to restart its integrator only
 /// when needed). A HandlerTimer, if set, is told the start and the end of every handler call
