@@ -6,11 +6,7 @@ spinner_test(NAME realtime_test SOURCES realtime_executor_test.cc
 # The loop allocates nothing (replaces the global operator new: its own binary).
 spinner_test(NAME realtime_limit_malloc_test SOURCES realtime_limit_malloc_test.cc
   DEPS spinner_realtime spinner_diagrams)
-<<<<<<< HEAD
 # FdNotifier: a readable socket wakes a message event (the event-driven chain).
-=======
-# FdNotifier: a readable socket wakes a message event.
->>>>>>> events
 spinner_test(NAME realtime_fd_notifier_test SOURCES fd_notifier_test.cc
   DEPS spinner_realtime spinner_diagrams)
 # LatencyHistogram against hand-computed quantiles.
