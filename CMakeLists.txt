@@ -22,6 +22,7 @@ enable_testing()
 
 add_subdirectory(common)
 add_subdirectory(systems/framework)
+add_subdirectory(vehicle)
 add_subdirectory(study)
 add_subdirectory(diagrams)
 add_subdirectory(diagrams/simulator)

@@ -13,7 +13,7 @@ spinner_executable(NAME bench_minco SOURCES bench_minco.cc
 # NMPC solve time at N = 20 in the closed-loop lemniscate, Gauss-Newton and exact Hessian (issue 6).
 spinner_executable(NAME bench_nmpc SOURCES bench_nmpc.cc
   DEPS spinner_diagrams_spinner spinner_simulator spinner_physics spinner_systems_primitives
-       spinner_examples_support spinner_deps_sundials_simbody benchmark::benchmark)
+       spinner_vehicle spinner_examples_support spinner_deps_sundials_simbody benchmark::benchmark)
 # RealtimeExecutor jitter at 400 Hz, idle and loaded (issue 8; a plain main, not Google Benchmark).
 spinner_executable(NAME bench_realtime SOURCES bench_realtime.cc
   DEPS spinner_realtime spinner_diagrams)

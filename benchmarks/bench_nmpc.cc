@@ -34,6 +34,7 @@
 #include "spinner/systems/planning/lemniscate.h"
 #include "spinner/systems/planning/reference.h"
 #include "spinner/systems/primitives/constant.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::diagrams {
 namespace {
@@ -140,10 +141,10 @@ void BM_NmpcWarmSolveAtHover(benchmark::State& state) {
   const double wz = model.Torque<double>(params.model.HoverThrusts())[2] /
                     params.model.yaw_damping_n_m_s;
   const Eigen::Vector3d target(0.0, 0.0, 1.0);
-  Eigen::Matrix<double, 13, 1> x = Eigen::Matrix<double, 13, 1>::Zero();
-  x.head<3>() = target + (offset ? Eigen::Vector3d(0.2, -0.1, 0.05) : Eigen::Vector3d::Zero());
-  x[3] = 1.0;
-  x[12] = wz;
+  vehicle::BodyState start;
+  start.p_W = target + (offset ? Eigen::Vector3d(0.2, -0.1, 0.05) : Eigen::Vector3d::Zero());
+  start.w_B.z() = wz;
+  const vehicle::BodyState::Vector<double> x = start.ToVector();
   systems::planning::ReferenceHorizon horizon;
   horizon.dt_s = params.stage_dt_s;
   for (int k = 0; k <= params.horizon_stages; ++k) {

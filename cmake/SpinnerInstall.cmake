@@ -19,7 +19,7 @@ add_library(spinner::spinner ALIAS spinner_all)
 install(TARGETS ${spinner_exported} spinner_all EXPORT spinnerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY common systems diagrams physics optimization study
+install(DIRECTORY common systems diagrams physics optimization study vehicle
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/spinner
   FILES_MATCHING PATTERN "*.h")
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spinner/configs

@@ -7,7 +7,7 @@ spinner_executable(NAME spinner-integrators SOURCES integrators.cc
        spinner_physics)
 spinner_executable(NAME spinner-plates SOURCES plates.cc
   DEPS spinner_examples_support spinner_simulator spinner_diagrams spinner_systems_primitives
-       spinner_systems_controllers spinner_physics spinner_deps_sundials_simbody)
+       spinner_systems_controllers spinner_physics spinner_vehicle spinner_deps_sundials_simbody)
 # The field of view, static and spinning (issue 5).
 spinner_executable(NAME spinner-fov SOURCES fov.cc
   DEPS spinner_examples_support spinner_systems_sensors spinner_simulator spinner_diagrams spinner_physics)
@@ -19,15 +19,16 @@ spinner_executable(NAME spinner-gust SOURCES gust.cc
 # Lemniscate tracking, three trials and the INDI ablation (issue 6): the README's main example.
 spinner_executable(NAME spinner-track SOURCES track.cc
   DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_sensors spinner_simulator
-       spinner_diagrams spinner_physics spinner_deps_sundials_simbody)
+       spinner_diagrams spinner_physics spinner_vehicle spinner_deps_sundials_simbody)
 # Waypoint missions in the garage and the forest on LiDAR-inertial odometry (issue 7).
 spinner_executable(NAME spinner-navigate SOURCES navigate.cc
   DEPS spinner_examples_support spinner_diagrams_spinner spinner_systems_sensors spinner_systems_planning
-       spinner_systems_estimators spinner_simulator spinner_diagrams spinner_physics spinner_deps_sundials_simbody)
+       spinner_systems_estimators spinner_simulator spinner_diagrams spinner_physics spinner_vehicle
+       spinner_deps_sundials_simbody)
 # The hardware application: the flight stack on the RealtimeExecutor over MAVLink and Livox (issue 8).
 spinner_executable(NAME spinner-fly SOURCES fly.cc
   DEPS spinner_examples_support spinner_diagrams_spinner spinner_realtime spinner_systems_hardware
-       spinner_systems_estimators spinner_systems_primitives spinner_diagrams spinner_deps_sundials_simbody)
+       spinner_systems_estimators spinner_systems_primitives spinner_diagrams spinner_vehicle spinner_deps_sundials_simbody)
 # The FCU/LiDAR emulator: the simulated vehicle behind MAVLink and Livox SDK2 on UDP (issue 8).
 spinner_executable(NAME spinner-fcu-emulator
   SOURCES fcu_emulator.cc support/fcu_emulator_runner.cc support/fcu_emulator_truth.cc

@@ -46,6 +46,7 @@
 #include "spinner/systems/planning/hover_trajectory.h"
 #include "spinner/systems/primitives/mux.h"
 #include "spinner/systems/primitives/vector_log.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner {
 namespace {
@@ -155,11 +156,10 @@ int Run(const study::StudyOptions& options) {
   // The LIO starts at the hover point, level, spinning at the model's rate (the map's frame).
   {
     diagrams::SetLioMounts(systems::LidarParams{}, systems::ImuParams{}, &stack_params.lio);  // SPINNER's Mid-360
-    Eigen::VectorXd x0 = Eigen::VectorXd::Zero(13);
-    x0.head<3>() = hover;
-    x0[3] = 1.0;
-    x0[12] = c.GetDouble("controller.nmpc.model_spin_rate_rad_s");
-    stack_params.lio.initial_state = x0;
+    vehicle::BodyState x0;
+    x0.p_W = hover;
+    x0.w_B.z() = c.GetDouble("controller.nmpc.model_spin_rate_rad_s");
+    stack_params.lio.initial_state = x0.ToVector();
   }
 
   systems::DiagramBuilder builder;
@@ -190,7 +190,9 @@ int Run(const study::StudyOptions& options) {
   builder.Connect(v.link_health->get_link_health_output_port(), watchdog->get_link_health_input_port());
   // The log: estimate [13], rpm_cmd [3], link health [4], LIO health.
   constexpr int kLioHealth = systems::estimators::kHealthSize;
-  auto* mux = builder.AddNamedSystem<systems::Mux>("log_mux", std::vector<int>{13, 3, 4, kLioHealth});
+  constexpr int kRpmAt = vehicle::BodyState::kSize, kLinkAt = kRpmAt + 3, kLioAt = kLinkAt + 4;
+  auto* mux = builder.AddNamedSystem<systems::Mux>(
+      "log_mux", std::vector<int>{vehicle::BodyState::kSize, 3, 4, kLioHealth});
   builder.Connect(*stack.estimate, mux->get_input_port(0));
   builder.Connect(*stack.rpm_cmd, mux->get_input_port(1));
   builder.Connect(v.link_health->get_link_health_output_port(), mux->get_input_port(2));
@@ -270,13 +272,15 @@ int Run(const study::StudyOptions& options) {
                              "link_age_s", "link_frames", "lio_frames", "lio_matched", "lio_ms", "hover_error_m"});
     for (int k = 0; k < rec.num_samples(); ++k) {
       const auto y = rec.value(k);
-      const double e = (y.head<3>() - hover).norm();
-      const double frames = y[20 + systems::estimators::kHealthFrames];
-      if (frames > last_frames) lio_ms.push_back(y[20 + systems::estimators::kHealthWallMs]);
+      const Eigen::Vector3d p = vehicle::BodyState::Position(y);
+      const double e = (p - hover).norm();
+      const double frames = y[kLioAt + systems::estimators::kHealthFrames];
+      if (frames > last_frames) lio_ms.push_back(y[kLioAt + systems::estimators::kHealthWallMs]);
       last_frames = frames;
-      if (y[20 + systems::estimators::kHealthInitialized] > 0.5) err.push_back(e);
-      csv.AddRow({rec.time(k), y[0], y[1], y[2], y[13], y[14], y[15], y[16], y[17], frames,
-                  y[20 + systems::estimators::kHealthPointsMatched], y[20 + systems::estimators::kHealthWallMs], e});
+      if (y[kLioAt + systems::estimators::kHealthInitialized] > 0.5) err.push_back(e);
+      csv.AddRow({rec.time(k), p.x(), p.y(), p.z(), y[kRpmAt], y[kRpmAt + 1], y[kRpmAt + 2], y[kLinkAt],
+                  y[kLinkAt + 1], frames, y[kLioAt + systems::estimators::kHealthPointsMatched],
+                  y[kLioAt + systems::estimators::kHealthWallMs], e});
     }
     csv.Close();
   }

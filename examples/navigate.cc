@@ -58,6 +58,7 @@
 #include "spinner/physics/scene_generators.h"
 #include "spinner/physics/spinner_plant.h"
 #include "spinner/systems/planning/minco_trajectory.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner {
 namespace {
@@ -297,9 +298,10 @@ Flight Fly(const SpinnerParams& vehicle, const World& world, const MissionConfig
     const Eigen::Vector3d ref = traj->Eval(t).position;
     f.t.push_back(t);
     f.ref_x.push_back(ref.x()), f.ref_y.push_back(ref.y()), f.ref_z.push_back(ref.z());
-    f.est_x.push_back(est[0]), f.est_y.push_back(est[1]), f.est_z.push_back(est[2]);
+    const Eigen::Vector3d est_p = vehicle::BodyState::Position(est);
+    f.est_x.push_back(est_p.x()), f.est_y.push_back(est_p.y()), f.est_z.push_back(est_p.z());
     f.true_x.push_back(st.p_W.x()), f.true_y.push_back(st.p_W.y()), f.true_z.push_back(st.p_W.z());
-    f.est_err.push_back((est.head<3>() - st.p_W).norm());
+    f.est_err.push_back((est_p - st.p_W).norm());
     f.track_err.push_back((st.p_W - ref).norm());
     f.yaw_rate.push_back(st.w_B.z());
     const double d = clearance.Distance(st.p_W, 5.0);

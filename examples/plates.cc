@@ -47,6 +47,7 @@
 #include "spinner/systems/controllers/hover_controller.h"
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/systems/primitives/vector_log.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner {
 namespace {
@@ -283,7 +284,7 @@ Flight Fly(const SpinnerParams& vehicle, const systems::HoverControllerParams& c
   systems::VectorLogOptions log_options;
   log_options.period = s.sample_s;
   log_options.reserve = static_cast<int>(s.duration_s / s.sample_s) + 2;
-  auto* log = builder.AddNamedSystem<systems::VectorLog>("log", SpinnerPlant::kStateSize, log_options);
+  auto* log = builder.AddNamedSystem<systems::VectorLog>("log", vehicle::BodyState::kSize, log_options);
   builder.Connect(plant->get_state_output_port(), controller->get_state_input_port());
   builder.Connect(ref->get_output_port(0), controller->get_position_ref_input_port());
   builder.Connect(controller->get_rpm_cmd_output_port(), plant->get_rpm_cmd_input_port());
@@ -311,8 +312,8 @@ Flight Fly(const SpinnerParams& vehicle, const systems::HoverControllerParams& c
   const auto& record = log->GetLog(diagram->GetSubsystemContext(*log, sim.get_context()));
   for (int k = 0; k < record.num_samples(); ++k) {
     f.t.push_back(record.time(k));
-    f.yaw_rate.push_back(record.value(k)[12]);
-    f.altitude.push_back(record.value(k)[2]);
+    f.yaw_rate.push_back(vehicle::BodyState::AngularVelocity(record.value(k)).z());
+    f.altitude.push_back(vehicle::BodyState::Position(record.value(k)).z());
   }
   // Steady: the mean (and spread) over the last window.
   double sum = 0, sum2 = 0;

@@ -42,6 +42,7 @@
 #include "spinner/physics/spinner_plant.h"
 #include "spinner/systems/planning/lemniscate.h"
 #include "spinner/systems/sensors/noise.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner {
 namespace {
@@ -193,7 +194,7 @@ Flight Fly(const SpinnerParams& vehicle, const StudyConfig& s, std::uint64_t see
     f.error.push_back(e);
     f.yaw_rate.push_back(x.w_B.z());
     const Eigen::VectorXd& est = stack.estimate->Eval(estimate_context);
-    est_sum2 += (est.head<3>() - x.p_W).squaredNorm();
+    est_sum2 += (vehicle::BodyState::Position(est) - x.p_W).squaredNorm();
     const Eigen::VectorXd& stats = stack.nmpc->get_stats_output_port().Eval(nmpc_context);
     if (stats[systems::NmpcStats::kSolves] > solves) {
       solves = stats[systems::NmpcStats::kSolves];

@@ -11,10 +11,12 @@
 
 #include "spinner/physics/ground_contact.h"
 #include "spinner/physics/simbody_plant_internal.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::physics {
 
 using systems::Context;
+using vehicle::BodyState;
 
 namespace internal {
 
@@ -156,7 +158,7 @@ SpinnerPlant::SpinnerPlant(const SpinnerParams& params,
   using systems::OutputDependence;
   rpm_cmd_ = DeclareVectorInputPort("rpm_cmd", 3).get_index();
   wind_ = DeclareVectorInputPort("wind", 3).get_index();
-  state_ = DeclareVectorOutputPort("state", kStateSize, &SpinnerPlant::CalcState,
+  state_ = DeclareVectorOutputPort("state", BodyState::kSize, &SpinnerPlant::CalcState,
                                    OutputDependence::kStateOnly)
                .get_index();
   position_ = DeclareVectorOutputPort("position", 3, &SpinnerPlant::CalcPosition,
@@ -197,13 +199,14 @@ void SpinnerPlant::SetSpinnerState(Context* context, const SpinnerState& s) cons
 
 SpinnerState SpinnerPlant::GetSpinnerState(const Context& context) const {
   ValidateContext(context);
-  Eigen::VectorXd y(kStateSize);
+  Eigen::VectorXd y(BodyState::kSize);
   CalcState(context, &y);
+  const BodyState body = BodyState::FromVector(y);
   SpinnerState s;
-  s.p_W = y.head<3>();
-  s.q_WB = Eigen::Quaterniond(y[3], y[4], y[5], y[6]);
-  s.v_W = y.segment<3>(7);
-  s.w_B = y.tail<3>();
+  s.p_W = body.p_W;
+  s.q_WB = body.q_WB;
+  s.v_W = body.v_W;
+  s.w_B = body.w_B;
   s.rotor_rpm = RotorRpm(context);
   return s;
 }
@@ -320,13 +323,10 @@ void SpinnerPlant::CalcState(const Context& context, Eigen::VectorXd* y) const {
   const int iq = body_q_start(airframe_body()), iv = body_v_start(airframe_body());
   const Eigen::Quaterniond q_WB =
       Eigen::Quaterniond(q[iq], q[iq + 1], q[iq + 2], q[iq + 3]).normalized();
-  y->segment<3>(0) = q.segment<3>(iq + 4);
-  (*y)[3] = q_WB.w();
-  (*y)[4] = q_WB.x();
-  (*y)[5] = q_WB.y();
-  (*y)[6] = q_WB.z();
-  y->segment<3>(7) = v.segment<3>(iv + 3);
-  y->segment<3>(10) = q_WB.conjugate() * Eigen::Vector3d(v.segment<3>(iv));
+  BodyState::Position(*y) = q.segment<3>(iq + 4);
+  BodyState::SetAttitude(*y, q_WB);
+  BodyState::Velocity(*y) = v.segment<3>(iv + 3);
+  BodyState::AngularVelocity(*y) = q_WB.conjugate() * Eigen::Vector3d(v.segment<3>(iv));
 }
 
 void SpinnerPlant::CalcPosition(const Context& context, Eigen::VectorXd* y) const {

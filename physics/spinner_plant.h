@@ -17,7 +17,8 @@
 /// @endcode
 /// Frames: W world, z up, ground plane z_W = 0; B body, origin Bo at the
 /// vehicle's centre of mass (rotors included), x_B towards rotor 0, z_B along
-/// the thrust. p = p_WBo_W, q = q_WB, v = v_WBo_W, w_B = w_WB expressed in B.
+/// the thrust. p = p_WBo_W, q = q_WB, v = v_WBo_W, w_B = w_WB expressed in B;
+/// `state` has the layout of vehicle::BodyState (vehicle/body_state.h).
 /// `state`, `position` and `rotor_rpm` depend on the state only; the two
 /// accelerations also on the inputs. `wind` is the air's velocity at the
 /// vehicle (a WindField, or a Constant zero for still air).
@@ -122,8 +123,6 @@ struct SpinnerState {
 
 class SpinnerPlant final : public SimbodyPlant {
  public:
-  static constexpr int kStateSize = 13;
-
   /// Validates `params` (ValidateSpinnerParams) and builds the model.
   explicit SpinnerPlant(const SpinnerParams& params);
   ~SpinnerPlant() override;

@@ -1,5 +1,6 @@
 # Tests mirror the source tree.
 add_subdirectory(systems/framework)
+add_subdirectory(vehicle)
 add_subdirectory(study)
 add_subdirectory(systems/primitives)
 add_subdirectory(diagrams)

@@ -5,6 +5,7 @@
 
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/systems/primitives/pass_through.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::diagrams {
 
@@ -53,7 +54,7 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
   stack.nmpc = builder->AddNamedSystem<systems::Nmpc>("nmpc", params.nmpc);
   builder->Connect(stack.trajectory->get_horizon_output_port(),
                    stack.nmpc->get_reference_input_port());
-  auto* state_in = builder->AddNamedSystem<systems::PassThrough>("state_in", 13);
+  auto* state_in = builder->AddNamedSystem<systems::PassThrough>("state_in", vehicle::BodyState::kSize);
   auto* rpm_in = builder->AddNamedSystem<systems::PassThrough>("rpm_in", 3);
   builder->Connect(state_in->get_output_port(0), stack.nmpc->get_state_input_port());
   stack.estimate = &state_in->get_output_port(0);

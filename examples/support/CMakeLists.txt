@@ -13,4 +13,4 @@ spinner_library(NAME spinner_examples_support INTERNAL
     sphere_grid.cc
     fov_metrics.cc
   DEPS spinner_study nlohmann_json::nlohmann_json spinner_simulator spinner_physics spinner_systems_primitives
-       spinner_systems_controllers spinner_diagrams_spinner)
+       spinner_systems_controllers spinner_diagrams_spinner spinner_vehicle)

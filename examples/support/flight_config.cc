@@ -6,6 +6,7 @@
 
 #include "spinner/physics/scene_generators.h"
 #include "spinner/systems/estimators/lio_filter.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::examples {
 namespace {
@@ -210,11 +211,10 @@ void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, 
   if (stack->estimator != diagrams::FlightStackParams::Estimator::kLio) return;
   vehicle->scene = &scene;
   diagrams::SetLioMounts(*vehicle, &stack->lio);
-  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(13);
-  x0.head<3>() = p0_m;
-  x0[3] = 1.0;
-  x0[12] = spin_rad_s;
-  stack->lio.initial_state = x0;
+  vehicle::BodyState x0;
+  x0.p_W = p0_m;
+  x0.w_B = Eigen::Vector3d(0.0, 0.0, spin_rad_s);
+  stack->lio.initial_state = x0.ToVector();
 }
 
 physics::Scene LoadLioScene(const study::Config& c) {

@@ -2,4 +2,4 @@
 # plate study (issue 4); Nmpc (on optimization/) and Indi are the paper's controller (issue 6).
 spinner_library(NAME spinner_systems_controllers
   SOURCES disturbance_observer.cc hover_controller.cc indi.cc nmpc.cc thrust_to_rpm.cc
-  DEPS spinner_systems_framework spinner_optimization)
+  DEPS spinner_systems_framework spinner_optimization spinner_vehicle)

@@ -7,8 +7,11 @@
 #include <Eigen/Geometry>
 
 #include "spinner/systems/framework/state.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::systems {
+
+using vehicle::BodyState;
 
 void ValidateDisturbanceObserverParams(const DisturbanceObserverParams& p) {
   auto bad = [](const char* field, const char* why, double value) {
@@ -33,7 +36,7 @@ void ValidateDisturbanceObserverParams(const DisturbanceObserverParams& p) {
 DisturbanceObserver::DisturbanceObserver(const DisturbanceObserverParams& params)
     : params_((ValidateDisturbanceObserverParams(params), params)) {
   alpha_ = 1.0 - std::exp(-2.0 * M_PI * params_.cutoff_hz / params_.rate_hz);
-  DeclareVectorInputPort("state", 13);
+  DeclareVectorInputPort("state", BodyState::kSize);
   DeclareVectorInputPort("specific_force", 3);
   DeclareVectorInputPort("rpm_meas", 3);
   DeclareDiscreteState(Eigen::VectorXd::Zero(5));  // d (3), updates, rejected
@@ -47,9 +50,8 @@ DisturbanceObserver::DisturbanceObserver(const DisturbanceObserverParams& params
 Eigen::Vector3d DisturbanceObserver::CalcRawDisturbance(const Eigen::VectorXd& x,
                                                         const Eigen::Vector3d& s,
                                                         const Eigen::Vector3d& rpm) const {
-  const Eigen::Quaterniond q(x[3], x[4], x[5], x[6]);
-  const Eigen::Matrix3d r = q.normalized().toRotationMatrix();
-  const Eigen::Vector3d v = x.segment<3>(7);
+  const Eigen::Matrix3d r = BodyState::Attitude(x).normalized().toRotationMatrix();
+  const Eigen::Vector3d v = BodyState::Velocity(x);
   const double thrust = params_.thrust_coeff_n_per_rpm2 * rpm.squaredNorm();
   const Eigen::Vector3d drag_w = r * params_.drag_kg_s.cwiseProduct(r.transpose() * v);
   return r * s - (thrust * r.col(2) - drag_w) / params_.mass_kg;
@@ -61,7 +63,7 @@ void DisturbanceObserver::Update(const Context& context, DiscreteValues* next) c
   const Eigen::VectorXd& s = get_specific_force_input_port().Eval(context);
   const Eigen::VectorXd& rpm = get_rpm_meas_input_port().Eval(context);
   d[3] += 1.0;
-  if (!x.allFinite() || !s.allFinite() || !rpm.allFinite() || x.segment<4>(3).norm() < 0.5) {
+  if (!x.allFinite() || !s.allFinite() || !rpm.allFinite() || BodyState::QuaternionCoeffs(x).norm() < 0.5) {
     d[4] += 1.0;
     return;
   }

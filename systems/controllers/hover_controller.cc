@@ -7,7 +7,11 @@
 
 #include <Eigen/LU>
 
+#include "spinner/vehicle/body_state.h"
+
 namespace spinner::systems {
+
+using vehicle::BodyState;
 
 namespace {
 
@@ -74,7 +78,7 @@ void ValidateHoverControllerParams(const HoverControllerParams& p) {
 HoverController::HoverController(const HoverControllerParams& params) : params_(params) {
   ValidateHoverControllerParams(params_);
   allocation_inverse_ = Allocation(params_).inverse();
-  DeclareVectorInputPort("state", 13);
+  DeclareVectorInputPort("state", BodyState::kSize);
   DeclareVectorInputPort("position_ref", 3);
   DeclareVectorOutputPort("rpm_cmd", 3, &HoverController::CalcRpm);
   DeclareContinuousState(0, 0, 1);
@@ -84,10 +88,10 @@ HoverController::Command HoverController::CalcCommand(const Context& context) co
   const HoverControllerParams& p = params_;
   const Eigen::VectorXd& x = get_input_port(0).Eval(context);
   const Eigen::VectorXd& ref = get_input_port(1).Eval(context);
-  const Eigen::Vector3d pos = x.head<3>();
-  const Eigen::Matrix3d R = Eigen::Quaterniond(x[3], x[4], x[5], x[6]).normalized().toRotationMatrix();
-  const Eigen::Vector3d v = x.segment<3>(7);
-  const Eigen::Vector3d w = x.segment<3>(10);
+  const Eigen::Vector3d pos = BodyState::Position(x);
+  const Eigen::Matrix3d R = BodyState::Attitude(x).normalized().toRotationMatrix();
+  const Eigen::Vector3d v = BodyState::Velocity(x);
+  const Eigen::Vector3d w = BodyState::AngularVelocity(x);
   const Eigen::Vector3d e = ref.head<3>() - pos;
 
   // Outer loops: desired acceleration (W).
@@ -128,7 +132,8 @@ void HoverController::CalcRpm(const Context& context, Eigen::VectorXd* y) const 
 
 void HoverController::DoCalcTimeDerivatives(const Context& context,
                                             ContinuousState* derivatives) const {
-  const double e_z = get_input_port(1).Eval(context)[2] - get_input_port(0).Eval(context)[2];
+  const double e_z =
+      get_input_port(1).Eval(context)[2] - BodyState::Position(get_input_port(0).Eval(context)).z();
   const double integral = context.get_continuous_state()[0];
   const double limit = params_.altitude_integral_gain > 0.0
                            ? params_.max_integral_accel_m_s2 / params_.altitude_integral_gain

@@ -11,8 +11,11 @@
 #include "spinner/optimization/least_squares_shooting.h"
 #include "spinner/systems/framework/state.h"
 #include "spinner/systems/planning/reference.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::systems {
+
+using vehicle::BodyState;
 
 using optimization::LeastSquaresShootingOcp;
 using Ocp = LeastSquaresShootingOcp<NmpcModel>;
@@ -195,9 +198,9 @@ void Nmpc::CalcStats(const Context& context, Eigen::VectorXd* y) const {
   *y = context.get_discrete_state(outputs_).tail<NmpcStats::kSize>();
 }
 
-std::vector<Eigen::Matrix<double, 13, 1>> Nmpc::GetPlannedStates(const Context& context) const {
+std::vector<BodyState::Vector<double>> Nmpc::GetPlannedStates(const Context& context) const {
   const NmpcPlan& plan = context.get_abstract_state<NmpcPlan>(plan_);
-  std::vector<Eigen::Matrix<double, 13, 1>> out;
+  std::vector<BodyState::Vector<double>> out;
   if (!plan.valid) return out;
   constexpr int nz = NmpcModel::NX + NmpcModel::NU;
   for (int k = 0; k <= params_.horizon_stages; ++k)
@@ -239,12 +242,12 @@ void Nmpc::Update(const Context& context, State* state) const {
 
   Eigen::Matrix<double, NX, 1> x = get_state_input_port().Eval(context);
   Eigen::Vector3d u0;
-  if (!x.allFinite() || x.segment<4>(3).norm() < 0.5) {
+  if (!x.allFinite() || BodyState::QuaternionCoeffs(x).norm() < 0.5) {
     u0 = fall_back(-1);
   } else {
-    Eigen::Vector4d q = x.segment<4>(3).normalized();
-    if (plan.valid && q.dot(plan.solution.x.segment<4>(3)) < 0.0) q = -q;
-    x.segment<4>(3) = q;
+    Eigen::Vector4d q = BodyState::QuaternionCoeffs(x).normalized();
+    if (plan.valid && q.dot(BodyState::QuaternionCoeffs(plan.solution.x.head<NX>())) < 0.0) q = -q;
+    BodyState::QuaternionCoeffs(x) = q;
     bool reference_ok = true;
     for (int k = 0; k <= n; ++k) {
       const planning::ReferencePoint& r = reference.points[static_cast<size_t>(k)];
@@ -290,7 +293,7 @@ void Nmpc::Update(const Context& context, State* state) const {
   if (!u0.allFinite()) u0 = params_.model.HoverThrusts();
   u0 = u0.cwiseMax(u_min_).cwiseMin(u_max_);
   out.head<3>() = u0;
-  Eigen::Vector3d w = x.segment<3>(10);
+  Eigen::Vector3d w = BodyState::AngularVelocity(x);
   if (!w.allFinite()) w.setZero();
   Eigen::Vector3d wdot = model_.AngularAcceleration<double>(w, u0);
   if (!wdot.allFinite()) wdot.setZero();

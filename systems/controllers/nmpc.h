@@ -121,7 +121,7 @@ class Nmpc final : public LeafSystem {
   const OutputPort& get_stats_output_port() const { return get_output_port(2); }
 
   /// The current plan's predicted states x_0..x_N (empty before the first solve).
-  std::vector<Eigen::Matrix<double, 13, 1>> GetPlannedStates(const Context& context) const;
+  std::vector<vehicle::BodyState::Vector<double>> GetPlannedStates(const Context& context) const;
 
   struct Workspace;  // nmpc.cc
 

@@ -3,8 +3,8 @@
 /// The NMPC's prediction model and cost residuals (the paper's Eqs. 2-6 and 8-11), templated
 /// on the scalar for automatic differentiation; see nmpc.h for the controller around it.
 ///
-/// State x = [p (3) m W; q_WB (4) w,x,y,z; v (3) m/s W; w_B (3) rad/s] (13, the layout of
-/// SpinnerPlant's `state` port); input u = the three rotor thrusts, N.
+/// State x = [p (3) m W; q_WB (4) w,x,y,z; v (3) m/s W; w_B (3) rad/s] (13, vehicle::BodyState,
+/// the layout of SpinnerPlant's `state` port); input u = the three rotor thrusts, N.
 /// @code
 ///   T     = u0 + u1 + u2,   z_b = R(q) e_z
 ///   p'    = v
@@ -48,6 +48,7 @@
 #include <Eigen/Geometry>
 
 #include "spinner/systems/controllers/attitude_error.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::systems {
 
@@ -76,7 +77,10 @@ void ValidateNmpcModelParams(const NmpcModelParams& params);
 
 class NmpcModel {
  public:
-  static constexpr int NX = 13, NU = 3, NY = 14, NYN = 11, NP = 16;
+  static constexpr int NX = vehicle::BodyState::kSize, NU = 3, NY = 14, NYN = 11, NP = 16;
+  /// Offsets in the parameters p_k (file comment).
+  static constexpr int kRefPosition = 0, kRefQuaternion = 3, kRefVelocity = 7,
+                       kRefThrustAxisRate = 10, kRefThrusts = 13;
   template <class T, int N>
   using Vec = Eigen::Matrix<T, N, 1>;
 
@@ -126,9 +130,10 @@ class NmpcModel {
 
   template <class T>
   Vec<T, NX> Dynamics(const Vec<T, NX>& x, const Vec<T, NU>& u) const {
-    const Vec<T, 4> q = x.template segment<4>(3);
-    const Vec<T, 3> v = x.template segment<3>(7);
-    const Vec<T, 3> w = x.template segment<3>(10);
+    using S = vehicle::BodyState;
+    const Vec<T, 4> q = S::QuaternionCoeffs(x);
+    const Vec<T, 3> v = S::Velocity(x);
+    const Vec<T, 3> w = S::AngularVelocity(x);
     const Eigen::Matrix<T, 3, 3> r = Rotation<T>(q);
     const T thrust = u[0] + u[1] + u[2];
     const Vec<T, 3> v_b = r.transpose() * v;
@@ -136,34 +141,35 @@ class NmpcModel {
     const Vec<T, 3> drag_b(static_cast<T>(d[0]) * v_b[0], static_cast<T>(d[1]) * v_b[1], static_cast<T>(d[2]) * v_b[2]);
     const T inv_m(1.0 / params_.mass_kg);
     Vec<T, NX> xdot;
-    xdot.template segment<3>(0) = v;
+    S::Position(xdot) = v;
     Vec<T, 4> w4;
     w4 << T(0.0), w[0], w[1], w[2];
-    xdot.template segment<4>(3) = T(0.5) * QuaternionProduct<T>(q, w4);
+    S::QuaternionCoeffs(xdot) = T(0.5) * QuaternionProduct<T>(q, w4);
     Vec<T, 3> a = (thrust * r.col(2) - r * drag_b) * inv_m;
     a[0] += T(disturbance_[0]);
     a[1] += T(disturbance_[1]);
     a[2] += T(disturbance_[2] - params_.gravity_m_s2);
-    xdot.template segment<3>(7) = a;
-    xdot.template segment<3>(10) = AngularAcceleration<T>(w, u);
+    S::Velocity(xdot) = a;
+    S::AngularVelocity(xdot) = AngularAcceleration<T>(w, u);
     return xdot;
   }
 
   /// The first 11 residuals (the state part).
   template <class T>
   Vec<T, NYN> StateResidual(const Vec<T, NX>& x, const Vec<double, NP>& p) const {
-    const Vec<T, 4> q = x.template segment<4>(3);
-    const Vec<T, 4> q_ref = p.template segment<4>(3).template cast<T>();
+    using S = vehicle::BodyState;
+    const Vec<T, 4> q = S::QuaternionCoeffs(x);
+    const Vec<T, 4> q_ref = p.template segment<4>(kRefQuaternion).template cast<T>();
     const TiltYaw<T> split = SplitTiltYaw<T>(BodyAttitudeError<T>(q, q_ref));
-    const Vec<T, 3> w = x.template segment<3>(10);
+    const Vec<T, 3> w = S::AngularVelocity(x);
     const Vec<T, 3> w_cross_ez(w[1], -w[0], T(0.0));
     Vec<T, NYN> r;
-    r.template segment<3>(0) = x.template segment<3>(0) - p.template segment<3>(0).template cast<T>();
+    r.template segment<3>(0) = S::Position(x) - p.template segment<3>(kRefPosition).template cast<T>();
     r[3] = split.tilt[1];
     r[4] = split.tilt[2];
-    r.template segment<3>(5) = x.template segment<3>(7) - p.template segment<3>(7).template cast<T>();
+    r.template segment<3>(5) = S::Velocity(x) - p.template segment<3>(kRefVelocity).template cast<T>();
     r.template segment<3>(8) =
-        Rotation<T>(q) * w_cross_ez - p.template segment<3>(10).template cast<T>();
+        Rotation<T>(q) * w_cross_ez - p.template segment<3>(kRefThrustAxisRate).template cast<T>();
     return r;
   }
 
@@ -172,7 +178,7 @@ class NmpcModel {
                            const Vec<double, NP>& p) const {
     Vec<T, NY> r;
     r.template head<NYN>() = StateResidual<T>(x, p);
-    r.template tail<3>() = u - p.template segment<3>(13).template cast<T>();
+    r.template tail<3>() = u - p.template segment<3>(kRefThrusts).template cast<T>();
     return r;
   }
 

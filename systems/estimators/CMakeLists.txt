@@ -4,4 +4,4 @@
 spinner_library(NAME spinner_systems_estimators
   SOURCES imu_propagation.cc deskew.cc voxel_downsample.cc voxel_map.cc plane_fit.cc lio_filter.cc
           lidar_inertial_odometry.cc
-  DEPS spinner_systems_sensors spinner_systems_framework Eigen3::Eigen)
+  DEPS spinner_systems_sensors spinner_systems_framework spinner_vehicle Eigen3::Eigen)

@@ -7,12 +7,16 @@
 
 #include "spinner/systems/framework/state.h"
 #include "spinner/systems/sensors/point_cloud.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::systems::estimators {
+
+using vehicle::BodyState;
+
 namespace {
 
-// Discrete state: the state output [13], health [kHealthSize], biases [6].
-constexpr int kState = 0, kHealth = 13, kBiases = kHealth + kHealthSize, kSize = kBiases + 6;
+// Discrete state: the state output [BodyState::kSize], health [kHealthSize], biases [6].
+constexpr int kState = 0, kHealth = kState + BodyState::kSize, kBiases = kHealth + kHealthSize, kSize = kBiases + 6;
 
 }  // namespace
 
@@ -37,8 +41,8 @@ LidarInertialOdometry::LidarInertialOdometry(const LidarInertialOdometryParams& 
   }
   params_.q_BI.normalize();
   if (p.initial_state.size() != 0) {
-    if (p.initial_state.size() != 13 || !p.initial_state.allFinite() ||
-        !(std::abs(p.initial_state.segment<4>(3).norm() - 1.0) < 1e-6)) {
+    if (p.initial_state.size() != BodyState::kSize || !p.initial_state.allFinite() ||
+        !(std::abs(BodyState::QuaternionCoeffs(p.initial_state).norm() - 1.0) < 1e-6)) {
       throw std::invalid_argument(
           "LidarInertialOdometry: parameter initial_state must be a finite [13] state with a unit quaternion (size " +
           std::to_string(p.initial_state.size()) + ")");
@@ -46,12 +50,12 @@ LidarInertialOdometry::LidarInertialOdometry(const LidarInertialOdometryParams& 
   }
   DeclareVectorInputPort("imu_stamped", 7);
   DeclareAbstractInputPort("point_cloud", Value<PointCloud>(PointCloud{}));
-  DeclareVectorOutputPort("state", 13, &LidarInertialOdometry::CalcState, OutputDependence::kStateOnly);
+  DeclareVectorOutputPort("state", BodyState::kSize, &LidarInertialOdometry::CalcState, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("health", kHealthSize, &LidarInertialOdometry::CalcHealth, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("biases", 6, &LidarInertialOdometry::CalcBiases, OutputDependence::kStateOnly);
   Eigen::VectorXd x0 = Eigen::VectorXd::Zero(kSize);
-  if (p.initial_state.size() == 13) {
-    x0.segment<13>(kState) = p.initial_state;
+  if (p.initial_state.size() == BodyState::kSize) {
+    x0.segment<BodyState::kSize>(kState) = p.initial_state;
   } else {
     x0.segment<3>(kState) = p.filter.rest_position_W;
     x0[kState + 3] = 1.0;
@@ -67,13 +71,13 @@ const LioFilter& LidarInertialOdometry::filter(const Context& context) const {
 }
 
 NominalState LidarInertialOdometry::ImuStateFromBody(const Eigen::Ref<const Eigen::VectorXd>& x) const {
-  const Eigen::Quaterniond q_WB = Eigen::Quaterniond(x[3], x[4], x[5], x[6]).normalized();
+  const Eigen::Quaterniond q_WB = BodyState::Attitude(x).normalized();
   const Eigen::Vector3d r_W = q_WB * params_.p_BI_m;
-  const Eigen::Vector3d w_W = q_WB * x.segment<3>(10);
+  const Eigen::Vector3d w_W = q_WB * BodyState::AngularVelocity(x);
   NominalState s;
   s.q_WI = q_WB * params_.q_BI;
-  s.p_W = x.segment<3>(0) + r_W;
-  s.v_W = x.segment<3>(7) + w_W.cross(r_W);
+  s.p_W = BodyState::Position(x) + r_W;
+  s.v_W = BodyState::Velocity(x) + w_W.cross(r_W);
   return s;
 }
 
@@ -87,7 +91,7 @@ void LidarInertialOdometry::Update(const Context& context, DiscreteValues* next)
     sample.t = u[0];
     sample.gyro = u.segment<3>(1);
     sample.accel = u.segment<3>(4);
-    if (!f.initialized() && params_.initial_state.size() == 13) {
+    if (!f.initialized() && params_.initial_state.size() == BodyState::kSize) {
       f.InitializeKnownPose(ImuStateFromBody(params_.initial_state), sample);
     } else {
       f.AddImu(sample);
@@ -101,10 +105,11 @@ void LidarInertialOdometry::Update(const Context& context, DiscreteValues* next)
   const Eigen::Quaterniond q_WB = (x.q_WI * params_.q_BI.conjugate()).normalized();
   const Eigen::Vector3d w_B = params_.q_BI * (f.last_sample().gyro - x.b_g);
   const Eigen::Vector3d r_W = q_WB * params_.p_BI_m;
-  y.segment<3>(kState) = x.p_W - r_W;
-  y.segment<4>(kState + 3) << q_WB.w(), q_WB.x(), q_WB.y(), q_WB.z();
-  y.segment<3>(kState + 7) = x.v_W - (q_WB * w_B).cross(r_W);
-  y.segment<3>(kState + 10) = w_B;
+  auto estimate = y.segment<BodyState::kSize>(kState);
+  BodyState::Position(estimate) = x.p_W - r_W;
+  BodyState::SetAttitude(estimate, q_WB);
+  BodyState::Velocity(estimate) = x.v_W - (q_WB * w_B).cross(r_W);
+  BodyState::AngularVelocity(estimate) = w_B;
   const LioFrameStats& s = f.last_frame();
   Eigen::Ref<Eigen::VectorXd> h = y.segment<kHealthSize>(kHealth);
   h[kHealthInitialized] = 1.0;
@@ -126,7 +131,7 @@ void LidarInertialOdometry::Update(const Context& context, DiscreteValues* next)
 }
 
 void LidarInertialOdometry::CalcState(const Context& context, Eigen::VectorXd* y) const {
-  *y = context.get_discrete_state(0).segment<13>(kState);
+  *y = context.get_discrete_state(0).segment<BodyState::kSize>(kState);
 }
 
 void LidarInertialOdometry::CalcHealth(const Context& context, Eigen::VectorXd* y) const {

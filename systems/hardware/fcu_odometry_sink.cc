@@ -1,4 +1,5 @@
 #include "spinner/systems/hardware/fcu_odometry_sink.h"
+#include "spinner/vehicle/body_state.h"
 
 #include <cmath>
 #include <limits>
@@ -10,6 +11,8 @@
 
 namespace spinner::systems::hardware {
 
+using vehicle::BodyState;
+
 FcuOdometrySink::FcuOdometrySink(std::shared_ptr<MavlinkLink> link, const FcuOdometrySinkParams& params)
     : link_(std::move(link)), params_(params) {
   if (link_ == nullptr) throw std::invalid_argument("FcuOdometrySink: link is null");
@@ -17,7 +20,7 @@ FcuOdometrySink::FcuOdometrySink(std::shared_ptr<MavlinkLink> link, const FcuOdo
     throw std::invalid_argument("FcuOdometrySink: parameter rate_hz must be positive, got " +
                                 std::to_string(params_.rate_hz));
   }
-  DeclareVectorInputPort("estimate", 13);
+  DeclareVectorInputPort("estimate", BodyState::kSize);
   DeclarePeriodicPublishEvent(1.0 / params_.rate_hz, 0.0, [this](const Context& context) {
     if (!get_input_port(0).Eval(context).allFinite()) {
       ++skipped_;
@@ -30,12 +33,12 @@ FcuOdometrySink::FcuOdometrySink(std::shared_ptr<MavlinkLink> link, const FcuOdo
 Odometry FcuOdometrySink::MakeOdometry(const Context& context) const {
   const Eigen::VectorXd& x = get_input_port(0).Eval(context);
   const Eigen::Matrix3d F = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
-  const Eigen::Quaterniond q_WB = Eigen::Quaterniond(x[3], x[4], x[5], x[6]).normalized();
+  const Eigen::Quaterniond q_WB = BodyState::Attitude(x).normalized();
   const Eigen::Matrix3d R_WB = q_WB.toRotationMatrix();
-  const Eigen::Vector3d p = F * x.segment<3>(0);
+  const Eigen::Vector3d p = F * BodyState::Position(x);
   const Eigen::Quaterniond q(Eigen::Matrix3d(F * R_WB * F));
-  const Eigen::Vector3d v = F * (R_WB.transpose() * x.segment<3>(7));
-  const Eigen::Vector3d w = F * x.segment<3>(10);
+  const Eigen::Vector3d v = F * (R_WB.transpose() * BodyState::Velocity(x));
+  const Eigen::Vector3d w = F * BodyState::AngularVelocity(x);
   Odometry m;
   m.time_usec = static_cast<std::uint64_t>(std::llround(std::max(0.0, context.get_time()) * 1e6));
   m.x = static_cast<float>(p.x()), m.y = static_cast<float>(p.y()), m.z = static_cast<float>(p.z());

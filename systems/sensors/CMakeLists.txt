@@ -2,4 +2,4 @@
 # RpmSensor, StateSensor -- and their noise models.
 spinner_library(NAME spinner_systems_sensors
   SOURCES noise.cc lidar.cc imu.cc rpm_sensor.cc state_sensor.cc
-  DEPS spinner_systems_framework spinner_physics spinner_common)
+  DEPS spinner_systems_framework spinner_physics spinner_common spinner_vehicle)

@@ -10,11 +10,15 @@
 
 #include "spinner/systems/framework/state.h"
 #include "spinner/systems/sensors/noise.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner::systems {
+
+using vehicle::BodyState;
+
 namespace {
 
-constexpr int kN = StateSensor::kStateSize;
+constexpr int kN = BodyState::kSize;
 // Noise channels of one sample (counter = kChannels k + channel).
 constexpr int kChPosition = 0, kChDrift = 3, kChVelocity = 6, kChAttitude = 9, kChRate = 12, kChannels = 15;
 
@@ -83,21 +87,24 @@ void StateSensor::Sample(const Context& context, DiscreteValues* next) const {
     s[kB + i] = previous + innovation * gauss(kChDrift + i);
   }
 
-  const Eigen::Vector4d q_in = x.segment<4>(3);
+  const Eigen::Vector4d q_in = BodyState::QuaternionCoeffs(x);
   Eigen::Matrix<double, kN, 1> m;
   bool valid = x.allFinite() && q_in.norm() >= 1e-9;
   if (valid) {
     for (int i = 0; i < 3; ++i) {
-      m[i] = x[i] + p.sigma_position_m * gauss(kChPosition + i) + s[kB + i];
-      m[7 + i] = x[7 + i] + p.sigma_velocity_m_s * gauss(kChVelocity + i);
-      m[10 + i] = x[10 + i] + rate_bias_[i] + p.sigma_rate_rad_s * gauss(kChRate + i);
+      BodyState::Position(m)[i] =
+          BodyState::Position(x)[i] + p.sigma_position_m * gauss(kChPosition + i) + s[kB + i];
+      BodyState::Velocity(m)[i] =
+          BodyState::Velocity(x)[i] + p.sigma_velocity_m_s * gauss(kChVelocity + i);
+      BodyState::AngularVelocity(m)[i] = BodyState::AngularVelocity(x)[i] + rate_bias_[i] +
+                                         p.sigma_rate_rad_s * gauss(kChRate + i);
     }
     const Eigen::Vector3d delta(p.sigma_attitude_rad * gauss(kChAttitude + 0),
                                 p.sigma_attitude_rad * gauss(kChAttitude + 1),
                                 p.sigma_attitude_rad * gauss(kChAttitude + 2));
     const double angle = delta.norm();
     if (angle == 0.0) {
-      m.segment<4>(3) = q_in;  // bit for bit: no renormalization
+      BodyState::QuaternionCoeffs(m) = q_in;  // bit for bit: no renormalization
     } else {
       // sin(angle / 2) / angle, by its series below 1e-4 rad (error < 1e-18).
       const double half_sinc = angle < 1e-4 ? 0.5 - angle * angle / 48.0 : std::sin(0.5 * angle) / angle;
@@ -106,7 +113,7 @@ void StateSensor::Sample(const Context& context, DiscreteValues* next) const {
       const Eigen::Quaterniond q(q_in[0], q_in[1], q_in[2], q_in[3]);
       Eigen::Quaterniond qm = (q * dq).normalized();
       if (qm.w() * q.w() < 0.0) qm.coeffs() = -qm.coeffs();
-      m.segment<4>(3) << qm.w(), qm.x(), qm.y(), qm.z();
+      BodyState::SetAttitude(m, qm);
     }
     valid = m.allFinite();  // a finite but huge input could overflow
   }

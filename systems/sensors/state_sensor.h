@@ -72,8 +72,6 @@ struct StateSensorParams {
 
 class StateSensor final : public LeafSystem {
  public:
-  static constexpr int kStateSize = 13;
-
   /// Throws std::invalid_argument naming the parameter if it is out of range
   /// (negative or non-finite sigma, non-positive rate or drift time, a delay
   /// not a whole number of samples).

@@ -9,7 +9,7 @@ spinner_sources_include_simbody(simbody_hook_test.cc)
 spinner_test(NAME spinner_plant_test
   SOURCES spinner_plant_test.cc wind_field_test.cc
   DEPS spinner_physics spinner_simulator spinner_examples_support spinner_diagrams
-       spinner_systems_primitives spinner_deps_sundials_simbody)
+       spinner_systems_primitives spinner_vehicle spinner_deps_sundials_simbody)
 
 # Scenes and the Embree ray caster (issue 5).
 spinner_test(NAME scene_test SOURCES scene_test.cc DEPS spinner_physics)

@@ -13,6 +13,7 @@
 #include "spinner/diagrams/simulator/integrator_factory.h"
 #include "spinner/diagrams/simulator/simulator.h"
 #include "spinner/study/config.h"
+#include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::physics {
@@ -23,6 +24,7 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 using Eigen::VectorXd;
 using systems::Context;
+using S = vehicle::BodyState;
 
 constexpr double kRpm = 2.0 * M_PI / 60.0;
 
@@ -122,8 +124,9 @@ TEST(SpinnerPlantTest, HoverTrimAtASpinIncludesTheExtras) {
 
 // --- Against an independent implementation of Eqs. 2-6 ---------------------------------
 
-/// x = [p (3), q (4, w x y z), v (3), w_B (3), rpm (3)]; Eqs. 2-6 with first-order motors.
+/// x = [the body state (13, vehicle::BodyState); rpm (3)]; Eqs. 2-6 with first-order motors.
 struct PaperEquations {
+  static constexpr int kRpm = S::kSize;
   double m = 1.15, g = 9.81, k_t = 1.41e-8, k_y = 0.015, tau = 0.03;
   Matrix3d J = Vector3d(5.59e-3, 5.77e-3, 6.05e-3).asDiagonal();
   Matrix3d D = Vector3d(0.48, 0.50, 0.65).asDiagonal();
@@ -134,18 +137,18 @@ struct PaperEquations {
     M << 1, 1, 1, 0, rx1, -rx2, -ry0, ry1, ry2, -k_y, k_y, k_y;
   }
   Eigen::Matrix<double, 16, 1> f(const Eigen::Matrix<double, 16, 1>& x) const {
-    const Quaterniond q(x[3], x[4], x[5], x[6]);
+    const Quaterniond q = S::Attitude(x);
     const Matrix3d R = q.normalized().toRotationMatrix();
-    const Vector3d v = x.segment<3>(7), w = x.segment<3>(10), rpm = x.segment<3>(13);
+    const Vector3d v = S::Velocity(x), w = S::AngularVelocity(x), rpm = x.segment<3>(kRpm);
     const Vector3d u = k_t * rpm.cwiseProduct(rpm);
     const Eigen::Vector4d Tt = M * u;  // [T; tau]
     Eigen::Matrix<double, 16, 1> d;
-    d.segment<3>(0) = v;
+    S::Position(d) = v;
     const Quaterniond qd = q * Quaterniond(0.0, w.x(), w.y(), w.z());
-    d.segment<4>(3) = 0.5 * Eigen::Vector4d(qd.w(), qd.x(), qd.y(), qd.z());
-    d.segment<3>(7) = (Tt[0] * R.col(2) - R * D * R.transpose() * v) / m + Vector3d(0, 0, -g);
-    d.segment<3>(10) = J.inverse() * (Tt.tail<3>() - w.cross(J * w));
-    d.segment<3>(13) = (rpm_cmd - rpm) / tau;
+    S::QuaternionCoeffs(d) = 0.5 * Eigen::Vector4d(qd.w(), qd.x(), qd.y(), qd.z());
+    S::Velocity(d) = (Tt[0] * R.col(2) - R * D * R.transpose() * v) / m + Vector3d(0, 0, -g);
+    S::AngularVelocity(d) = J.inverse() * (Tt.tail<3>() - w.cross(J * w));
+    d.segment<3>(kRpm) = (rpm_cmd - rpm) / tau;
     return d;
   }
 };
@@ -162,13 +165,17 @@ TEST(SpinnerPlantTest, MatchesThePaperEquationsWithTheExtrasOff) {
   PaperEquations eq;
   eq.rpm_cmd = rpm_cmd;
   Eigen::Matrix<double, 16, 1> x;
-  x << p0, q0.w(), q0.x(), q0.y(), q0.z(), v0, w0, rpm0;
+  S::Position(x) = p0;
+  S::SetAttitude(x, q0);
+  S::Velocity(x) = v0;
+  S::AngularVelocity(x) = w0;
+  x.segment<3>(PaperEquations::kRpm) = rpm0;
   const double h = 1e-4, t_end = 2.0;
   for (int k = 0; k < static_cast<int>(std::lround(t_end / h)); ++k) {
     const auto k1 = eq.f(x), k2 = eq.f(x + 0.5 * h * k1), k3 = eq.f(x + 0.5 * h * k2),
                k4 = eq.f(x + h * k3);
     x += h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
-    x.segment<4>(3).normalize();
+    S::QuaternionCoeffs(x).normalize();
   }
 
   // The plant, through the Simulator with a tight variable-step method.
@@ -190,12 +197,12 @@ TEST(SpinnerPlantTest, MatchesThePaperEquationsWithTheExtrasOff) {
   sim.AdvanceTo(t_end);
   const SpinnerState end = plant.GetSpinnerState(sim.get_context());
 
-  const Quaterniond q_ref(x[3], x[4], x[5], x[6]);
-  EXPECT_LT((end.p_W - x.segment<3>(0)).norm(), 1e-6) << "p " << end.p_W.transpose();
+  const Quaterniond q_ref = S::Attitude(x);
+  EXPECT_LT((end.p_W - S::Position(x)).norm(), 1e-6) << "p " << end.p_W.transpose();
   EXPECT_LT(end.q_WB.angularDistance(q_ref), 1e-6);
-  EXPECT_LT((end.v_W - x.segment<3>(7)).norm(), 1e-6);
-  EXPECT_LT((end.w_B - x.segment<3>(10)).norm(), 1e-6);
-  EXPECT_LT((end.rotor_rpm - x.segment<3>(13)).norm(), 1e-6);
+  EXPECT_LT((end.v_W - S::Velocity(x)).norm(), 1e-6);
+  EXPECT_LT((end.w_B - S::AngularVelocity(x)).norm(), 1e-6);
+  EXPECT_LT((end.rotor_rpm - x.segment<3>(PaperEquations::kRpm)).norm(), 1e-6);
   // The run did move: it is not a trivial agreement.
   EXPECT_GT((end.p_W - p0).norm(), 0.3);
   EXPECT_GT(end.q_WB.angularDistance(q0), 1.0);
@@ -340,7 +347,7 @@ TEST(SpinnerPlantTest, StateOutputsAndPorts) {
   const SpinnerPlant plant(DefaultSpinnerParams());
   EXPECT_EQ(plant.get_rpm_cmd_input_port().size(), 3);
   EXPECT_EQ(plant.get_wind_input_port().size(), 3);
-  EXPECT_EQ(plant.get_state_output_port().size(), SpinnerPlant::kStateSize);
+  EXPECT_EQ(plant.get_state_output_port().size(), S::kSize);
   EXPECT_EQ(plant.num_continuous_states(), 19);
   auto context = plant.CreateDefaultContext();
   SpinnerState s;
@@ -351,10 +358,10 @@ TEST(SpinnerPlantTest, StateOutputsAndPorts) {
   s.rotor_rpm = Vector3d(15000, 16000, 17000);
   plant.SetSpinnerState(context.get(), s);
   const VectorXd y = plant.get_state_output_port().Eval(*context);
-  EXPECT_LT((y.head<3>() - s.p_W).norm(), 1e-15);
-  EXPECT_LT(Quaterniond(y[3], y[4], y[5], y[6]).angularDistance(s.q_WB), 1e-12);
-  EXPECT_LT((y.segment<3>(7) - s.v_W).norm(), 1e-15);
-  EXPECT_LT((y.tail<3>() - s.w_B).norm(), 1e-12);
+  EXPECT_LT((S::Position(y) - s.p_W).norm(), 1e-15);
+  EXPECT_LT(S::Attitude(y).angularDistance(s.q_WB), 1e-12);
+  EXPECT_LT((S::Velocity(y) - s.v_W).norm(), 1e-15);
+  EXPECT_LT((S::AngularVelocity(y) - s.w_B).norm(), 1e-12);
   EXPECT_LT((plant.get_rotor_rpm_output_port().Eval(*context) - s.rotor_rpm).norm(), 1e-9);
   EXPECT_LT((plant.get_position_output_port().Eval(*context) - s.p_W).norm(), 1e-15);
 }

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "spinner/systems/framework/state.h"
+#include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {
@@ -17,10 +18,10 @@ using Eigen::Vector3d;
 using ::spinner::testing::MessageOf;
 
 Eigen::VectorXd State(const Eigen::Quaterniond& q, const Vector3d& v) {
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(13);
-  x.segment<4>(3) << q.w(), q.x(), q.y(), q.z();
-  x.segment<3>(7) = v;
-  return x;
+  vehicle::BodyState s;
+  s.q_WB = q;
+  s.v_W = v;
+  return s.ToVector();
 }
 
 // The accelerometer of a vehicle that obeys Eq. 2 plus an extra acceleration `extra` (W).

@@ -15,6 +15,7 @@
 #include "spinner/physics/spinner_plant.h"
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/systems/primitives/vector_log.h"
+#include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {
@@ -39,9 +40,12 @@ HoverControllerParams FromVehicle(const physics::SpinnerParams& v) {
 }
 
 VectorXd State(const Vector3d& p, const Quaterniond& q, const Vector3d& v, const Vector3d& w) {
-  VectorXd x(13);
-  x << p, q.w(), q.x(), q.y(), q.z(), v, w;
-  return x;
+  vehicle::BodyState s;
+  s.p_W = p;
+  s.q_WB = q;
+  s.v_W = v;
+  s.w_B = w;
+  return s.ToVector();
 }
 
 TEST(HoverControllerTest, AtTheSetPointItCommandsTheHoverSpeedsOfEq5) {
@@ -124,8 +128,8 @@ TEST(HoverControllerTest, TakesOffHoversAtOneMetreAndLetsTheVehicleSpin) {
   double max_z = 0.0, max_tilt = 0.0;
   for (int k = 0; k < record.num_samples(); ++k) {
     const auto x = record.value(k);
-    max_z = std::max(max_z, x[2]);
-    const Quaterniond q(x[3], x[4], x[5], x[6]);
+    max_z = std::max(max_z, vehicle::BodyState::Position(x).z());
+    const Quaterniond q = vehicle::BodyState::Attitude(x);
     if (record.time(k) > 1.0) {
       max_tilt = std::max(max_tilt, std::acos(std::clamp((q * Vector3d::UnitZ()).z(), -1.0, 1.0)));
     }

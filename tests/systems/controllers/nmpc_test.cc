@@ -26,6 +26,7 @@
 #include "spinner/systems/planning/reference.h"
 #include "spinner/systems/planning/trajectory_source.h"
 #include "spinner/systems/primitives/constant.h"
+#include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {
@@ -33,7 +34,8 @@ namespace {
 
 using Eigen::Vector3d;
 using Eigen::Vector4d;
-using State13 = Eigen::Matrix<double, NmpcModel::NX, 1>;
+using S = vehicle::BodyState;
+using State13 = S::Vector<double>;
 
 constexpr double kSpinRate = 9.3;  // the paper's steady spin, rad/s
 
@@ -58,11 +60,11 @@ NmpcParams TestParams() {
 }
 
 State13 HoverState(const Vector3d& p, double yaw_rate, double yaw = 0.0) {
-  State13 x = State13::Zero();
-  x.head<3>() = p;
-  x.segment<4>(3) = Vector4d(std::cos(0.5 * yaw), 0.0, 0.0, std::sin(0.5 * yaw));
-  x[12] = yaw_rate;
-  return x;
+  S s;
+  s.p_W = p;
+  s.q_WB = Eigen::Quaterniond(std::cos(0.5 * yaw), 0.0, 0.0, std::sin(0.5 * yaw));
+  s.w_B.z() = yaw_rate;
+  return s.ToVector();
 }
 
 planning::ReferenceHorizon HoverHorizon(const NmpcParams& p, const Vector3d& position,
@@ -122,12 +124,12 @@ TEST(NmpcModelTest, HoverThrustsAtTheSteadySpinAreAnEquilibrium) {
   for (double yaw : {0.0, 0.7, -2.4}) {
     const State13 x = HoverState(Vector3d(0.3, -1.0, 2.0), wz, yaw);
     const State13 xdot = model.Dynamics<double>(x, u);
-    EXPECT_LT(xdot.segment<3>(0).cwiseAbs().maxCoeff(), 1e-12);   // p' = v = 0
-    EXPECT_LT(xdot.segment<3>(7).cwiseAbs().maxCoeff(), 1e-12) << "v' at yaw " << yaw;
-    EXPECT_LT(xdot.segment<3>(10).cwiseAbs().maxCoeff(), 1e-12) << "w' at yaw " << yaw;
+    EXPECT_LT(S::Position(xdot).cwiseAbs().maxCoeff(), 1e-12);   // p' = v = 0
+    EXPECT_LT(S::Velocity(xdot).cwiseAbs().maxCoeff(), 1e-12) << "v' at yaw " << yaw;
+    EXPECT_LT(S::AngularVelocity(xdot).cwiseAbs().maxCoeff(), 1e-12) << "w' at yaw " << yaw;
     // q' = 1/2 q (x) (0, 0, 0, w_z): a pure spin.
-    const Vector4d qdot = 0.5 * QuaternionProduct<double>(x.segment<4>(3), Vector4d(0, 0, 0, wz));
-    EXPECT_LT((xdot.segment<4>(3) - qdot).cwiseAbs().maxCoeff(), 1e-15);
+    const Vector4d qdot = 0.5 * QuaternionProduct<double>(S::QuaternionCoeffs(x), Vector4d(0, 0, 0, wz));
+    EXPECT_LT((S::QuaternionCoeffs(xdot) - qdot).cwiseAbs().maxCoeff(), 1e-15);
   }
   // A disturbance acceleration adds to v' and nothing else.
   NmpcModel disturbed(m);
@@ -135,14 +137,15 @@ TEST(NmpcModelTest, HoverThrustsAtTheSteadySpinAreAnEquilibrium) {
   disturbed.set_disturbance(d);
   const State13 x = HoverState(Vector3d::Zero(), wz);
   const State13 diff = disturbed.Dynamics<double>(x, u) - model.Dynamics<double>(x, u);
-  EXPECT_LT((diff.segment<3>(7) - d).cwiseAbs().maxCoeff(), 1e-15);
-  EXPECT_EQ(diff.segment<7>(0), (Eigen::Matrix<double, 7, 1>::Zero()));
-  EXPECT_EQ(diff.segment<3>(10), Vector3d::Zero());
+  EXPECT_LT((S::Velocity(diff) - d).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_EQ(S::Position(diff), Vector3d::Zero());
+  EXPECT_EQ(S::QuaternionCoeffs(diff), Vector4d::Zero());
+  EXPECT_EQ(S::AngularVelocity(diff), Vector3d::Zero());
   // Without the damping the same hover spins up at tau_z / J_zz.
   NmpcModelParams undamped = m;
   undamped.yaw_damping_n_m_s = 0.0;
   const State13 xdot = NmpcModel(undamped).Dynamics<double>(HoverState(Vector3d::Zero(), wz), u);
-  EXPECT_NEAR(xdot[12], tau[2] / m.inertia_kg_m2[2], 1e-12);
+  EXPECT_NEAR(S::AngularVelocity(xdot).z(), tau[2] / m.inertia_kg_m2[2], 1e-12);
 }
 
 TEST(NmpcModelTest, DynamicsAutoDiffJacobianMatchesCentralDifferences) {
@@ -153,8 +156,8 @@ TEST(NmpcModelTest, DynamicsAutoDiffJacobianMatchesCentralDifferences) {
   for (int trial = 0; trial < 5; ++trial) {
     Eigen::Matrix<double, NZ, 1> z;
     for (int i = 0; i < NZ; ++i) z[i] = uni(gen);
-    z.segment<4>(3).normalize();
-    z[12] += 9.0;
+    S::QuaternionCoeffs(z).normalize();
+    S::AngularVelocity(z).z() += 9.0;
     z.tail<3>() += Vector3d(3.0, 4.0, 4.0);
     auto f = [&model](const auto& zz) {
       using T = typename std::decay_t<decltype(zz)>::Scalar;
@@ -239,7 +242,7 @@ TEST(NmpcModelTest, AgreesWithSpinnerPlantWithoutItsExtraEffects) {
     const Vector3d sf = plant.get_specific_force_output_port().Eval(*context);
     const Vector3d a_plant = s.q_WB.toRotationMatrix() * sf - Vector3d(0, 0, vehicle.gravity_m_s2);
     const Vector3d wdot_plant = plant.get_angular_acceleration_output_port().Eval(*context);
-    const Vector3d a_model = xdot.segment<3>(7), wdot_model = xdot.segment<3>(10);
+    const Vector3d a_model = S::Velocity(xdot), wdot_model = S::AngularVelocity(xdot);
     std::printf("trial %d |a_plant - a_model| %.2e |wdot_plant - wdot_model| %.2e (|wdot| %.2f)\n",
                 trial, (a_plant - a_model).norm(), (wdot_plant - wdot_model).norm(),
                 wdot_model.norm());
@@ -288,7 +291,7 @@ TEST(NmpcTest, NonFiniteStateIsRejectedAndTheOutputsStayFiniteAndBounded) {
     Simulator sim(nmpc);
     Context& c = sim.get_mutable_context();
     State13 x = HoverState(target, wz);
-    x[1] = nan;
+    S::Position(x).y() = nan;
     nmpc.get_state_input_port().FixValue(&c, x);
     nmpc.get_reference_input_port().FixValue(&c, HoverHorizon(p, target));
     nmpc.get_disturbance_input_port().FixValue(&c, Vector3d::Zero());
@@ -310,11 +313,11 @@ TEST(NmpcTest, NonFiniteStateIsRejectedAndTheOutputsStayFiniteAndBounded) {
   ASSERT_FALSE(nmpc.GetPlannedStates(c).empty());
   check_outputs(c);
   const std::vector<std::function<void(State13*)>> corruptions = {
-      [nan](State13* x) { (*x)[0] = nan; },
-      [](State13* x) { (*x)[8] = std::numeric_limits<double>::infinity(); },
-      [nan](State13* x) { (*x)[12] = nan; },
-      [](State13* x) { x->segment<4>(3).setZero(); },          // |q| < 0.5
-      [](State13* x) { x->segment<4>(3) *= 0.3; },
+      [nan](State13* x) { S::Position(*x).x() = nan; },
+      [](State13* x) { S::Velocity(*x).y() = std::numeric_limits<double>::infinity(); },
+      [nan](State13* x) { S::AngularVelocity(*x).z() = nan; },
+      [](State13* x) { S::QuaternionCoeffs(*x).setZero(); },          // |q| < 0.5
+      [](State13* x) { S::QuaternionCoeffs(*x) *= 0.3; },
   };
   double t = 0.005;
   for (size_t i = 0; i < corruptions.size(); ++i) {
@@ -447,8 +450,8 @@ TEST(NmpcTest, ConvergesOnItsOwnModelFromAnOffsetHover) {
     sim.AdvanceTo(0.01 * i);
     const Context& pc = loop.diagram->GetSubsystemContext(*loop.plant, sim.get_context());
     const State13 x = pc.get_continuous_state_vector();
-    err = (x.head<3>() - target).norm();
-    if (i % 50 == 0) std::printf("t %.2f err %.4f w_z %.3f\n", 0.01 * i, err, x[12]);
+    err = (S::Position(x) - target).norm();
+    if (i % 50 == 0) std::printf("t %.2f err %.4f w_z %.3f\n", 0.01 * i, err, S::AngularVelocity(x).z());
   }
   const Context& pc = loop.diagram->GetSubsystemContext(*loop.plant, sim.get_context());
   const State13 x = pc.get_continuous_state_vector();
@@ -457,11 +460,11 @@ TEST(NmpcTest, ConvergesOnItsOwnModelFromAnOffsetHover) {
   EXPECT_EQ(stats[NmpcStats::kSolves], 300.0);
   EXPECT_EQ(stats[NmpcStats::kFailures], 0.0);
   EXPECT_LT(err, 0.02) << "position error after 3 s";
-  EXPECT_LT(x.segment<3>(7).norm(), 0.05) << "speed after 3 s";
+  EXPECT_LT(S::Velocity(x).norm(), 0.05) << "speed after 3 s";
   // Level again (z_b . z_W) and still spinning at the steady rate.
-  const Eigen::Quaterniond q(x[3], x[4], x[5], x[6]);
+  const Eigen::Quaterniond q = S::Attitude(x);
   EXPECT_GT(q.normalized().toRotationMatrix()(2, 2), std::cos(0.02));
-  EXPECT_NEAR(x[12], wz, 0.2);
+  EXPECT_NEAR(S::AngularVelocity(x).z(), wz, 0.2);
   // The plan starts at the current state.
   const auto plan = loop.nmpc->GetPlannedStates(c);
   ASSERT_EQ(plan.size(), static_cast<size_t>(p.horizon_stages + 1));

@@ -17,6 +17,7 @@
 #include "spinner/systems/sensors/imu.h"
 #include "spinner/systems/sensors/lidar.h"
 #include "spinner/systems/primitives/prescribed_spin.h"
+#include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 
@@ -72,10 +73,12 @@ struct LioRun {
     op.filter.X_IL = X_BI.inverse(Eigen::Isometry) * X_BS;
     op.filter.rest_position_W = bp.p0_m + Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()) * ip.p_BI_m;
     if (known_start) {
-      Eigen::VectorXd x0(13);
-      const Eigen::Quaterniond q(Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()));
-      x0 << bp.p0_m, q.w(), q.x(), q.y(), q.z(), bp.v0_m_s, 0.0, 0.0, bp.yaw_rate_rad_s;
-      op.initial_state = x0;
+      vehicle::BodyState x0;
+      x0.p_W = bp.p0_m;
+      x0.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()));
+      x0.v_W = bp.v0_m_s;
+      x0.w_B.z() = bp.yaw_rate_rad_s;
+      op.initial_state = x0.ToVector();
     }
     DiagramBuilder builder;
     body = builder.AddNamedSystem<PrescribedSpin>("body", bp);

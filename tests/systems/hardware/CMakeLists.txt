@@ -4,7 +4,7 @@
 spinner_test(NAME hardware_test
   SOURCES mavlink_test.cc udp_fcu_test.cc livox_test.cc serial_transport_test.cc
           ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc
-  DEPS spinner_systems_hardware spinner_systems_sensors)
+  DEPS spinner_systems_hardware spinner_systems_sensors spinner_vehicle)
 
 # The independent peer (issue 8): the npm package node-mavlink (pinned by peer/package.json and
 # peer/package-lock.json) reads our frames and writes frames for us. The fixture test installs

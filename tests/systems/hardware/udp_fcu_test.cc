@@ -17,6 +17,7 @@
 #include "spinner/systems/hardware/fcu_odometry_sink.h"
 #include "spinner/systems/hardware/mavlink_link.h"
 #include "spinner/systems/hardware/udp_transport.h"
+#include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::hardware {
@@ -494,9 +495,12 @@ TEST(FcuOdometrySinkTest, SendsTheEstimateInNedAndFrd) {
   FcuOdometrySink sink(pair.jetson);
   auto context = sink.CreateDefaultContext();
   const double c = std::sqrt(0.5);
-  Eigen::VectorXd x(13);
-  x << 1, 2, 3, c, 0, 0, c, 1, 0, 0, 0.1, 0.2, 0.3;  // yawed 90 deg, moving along x_W
-  sink.get_estimate_input_port().FixValue(context.get(), x);
+  vehicle::BodyState x;  // yawed 90 deg, moving along x_W
+  x.p_W = Eigen::Vector3d(1, 2, 3);
+  x.q_WB = Eigen::Quaterniond(c, 0, 0, c);
+  x.v_W = Eigen::Vector3d(1, 0, 0);
+  x.w_B = Eigen::Vector3d(0.1, 0.2, 0.3);
+  sink.get_estimate_input_port().FixValue(context.get(), Eigen::VectorXd(x.ToVector()));
   context->SetTime(2.5);
   const Odometry m = sink.MakeOdometry(*context);
   EXPECT_EQ(m.time_usec, 2500000u);
@@ -522,8 +526,8 @@ TEST(FcuOdometrySinkTest, SendsTheEstimateInNedAndFrd) {
   // The publish sends it; a NaN estimate is skipped.
   sink.periodic_events().at(0).publish(*context);
   EXPECT_TRUE(PollUntil(pair.fcu.get(), 0.0, [&] { return pair.fcu->frames() >= 1; }));
-  x[0] = std::nan("");
-  sink.get_estimate_input_port().FixValue(context.get(), x);
+  x.p_W.x() = std::nan("");
+  sink.get_estimate_input_port().FixValue(context.get(), Eigen::VectorXd(x.ToVector()));
   sink.periodic_events().at(0).publish(*context);
   EXPECT_EQ(sink.skipped(), 1u);
   EXPECT_NE(MessageOf([&] { FcuOdometrySink bad(pair.jetson, FcuOdometrySinkParams{0.0}); }).find("rate_hz"),

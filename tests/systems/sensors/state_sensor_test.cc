@@ -15,6 +15,7 @@
 #include "spinner/diagrams/diagram_builder.h"
 #include "spinner/diagrams/simulator/simulator.h"
 #include "spinner/systems/primitives/vector_log.h"
+#include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {
@@ -23,6 +24,7 @@ namespace {
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 using Eigen::VectorXd;
+using vehicle::BodyState;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -33,15 +35,17 @@ class TruthSource final : public LeafSystem {
  public:
   TruthSource(double rate_hz, std::set<long long> bad, std::set<long long> zero_q)
       : rate_hz_(rate_hz), bad_(std::move(bad)), zero_q_(std::move(zero_q)) {
-    DeclareVectorOutputPort("state", 13, &TruthSource::Calc, OutputDependence::kStateOnly);
+    DeclareVectorOutputPort("state", BodyState::kSize, &TruthSource::Calc, OutputDependence::kStateOnly);
   }
   static VectorXd Value(long long j) {
     const double s = static_cast<double>(j);
     const Quaterniond q(Eigen::AngleAxisd(0.01 * s, Vector3d(1, 2, 3).normalized()));  // w < 0 at times
-    VectorXd x(13);
-    x << 10 * std::sin(1e-3 * s), 5 * std::cos(2e-3 * s), 0.01 * s, q.w(), q.x(), q.y(), q.z(), std::sin(0.01 * s),
-        -2.0, 0.5 * std::cos(3e-3 * s), 0.1 * std::sin(0.02 * s), 0.2, 30.0 + std::cos(0.01 * s);
-    return x;
+    BodyState x;
+    x.p_W = Vector3d(10 * std::sin(1e-3 * s), 5 * std::cos(2e-3 * s), 0.01 * s);
+    x.q_WB = q;
+    x.v_W = Vector3d(std::sin(0.01 * s), -2.0, 0.5 * std::cos(3e-3 * s));
+    x.w_B = Vector3d(0.1 * std::sin(0.02 * s), 0.2, 30.0 + std::cos(0.01 * s));
+    return x.ToVector();
   }
 
  private:
@@ -49,7 +53,7 @@ class TruthSource final : public LeafSystem {
     const long long j = std::llround(c.get_time() * rate_hz_);
     *y = Value(j);
     if (bad_.count(j)) (*y)[0] = std::nan("");
-    if (zero_q_.count(j)) y->segment<4>(3).setZero();
+    if (zero_q_.count(j)) BodyState::QuaternionCoeffs(*y).setZero();
   }
   double rate_hz_;
   std::set<long long> bad_, zero_q_;
@@ -96,7 +100,7 @@ StateSensorParams ZeroSigmas() {
   return p;
 }
 
-Quaterniond Quat(const VectorXd& x) { return Quaterniond(x[3], x[4], x[5], x[6]); }
+Quaterniond Quat(const VectorXd& x) { return BodyState::Attitude(x); }
 
 /// Mean and sample standard deviation.
 struct Moments {
@@ -138,7 +142,7 @@ TEST(StateSensorTest, ZeroSigmasGiveTheTruthAtTheSamplesAndHoldIt) {
 TEST(StateSensorTest, OutputsAreZeroBeforeTheFirstSampleAndDependOnStateOnly) {
   const StateSensor sensor;
   auto context = sensor.CreateDefaultContext();
-  EXPECT_EQ(sensor.get_state_measured_output_port().Eval(*context), VectorXd::Zero(13));
+  EXPECT_EQ(sensor.get_state_measured_output_port().Eval(*context), VectorXd::Zero(BodyState::kSize));
   EXPECT_EQ(sensor.get_status_output_port().Eval(*context), VectorXd::Zero(2));
   EXPECT_FALSE(sensor.HasDirectFeedthrough(0, 0));
   EXPECT_FALSE(sensor.HasDirectFeedthrough(0, 1));
@@ -325,7 +329,7 @@ TEST(StateSensorTest, NonFiniteInputIsHeldAndCounted) {
     EXPECT_EQ(run.status[k][0], static_cast<double>(k + 1)) << k;
     EXPECT_EQ(run.status[k][1], rejected) << k;
     if (k == 0) {
-      EXPECT_EQ(run.measured[k], VectorXd::Zero(13));  // nothing to hold yet
+      EXPECT_EQ(run.measured[k], VectorXd::Zero(BodyState::kSize));  // nothing to hold yet
     } else if (bad.count(j) || zero_q.count(j)) {
       EXPECT_EQ(run.measured[k], run.measured[k - 1]) << k;  // held
     } else {
