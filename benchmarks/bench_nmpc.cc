@@ -31,10 +31,12 @@
 #include "spinner/diagrams/spinner/flight_stack.h"
 #include "spinner/diagrams/spinner/simulated_vehicle.h"
 #include "spinner/physics/spinner_plant.h"
+#include "spinner/physics/spinner_params.h"
 #include "spinner/systems/planning/lemniscate.h"
 #include "spinner/systems/planning/reference.h"
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/vehicle/body_state.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::diagrams {
 namespace {
@@ -51,7 +53,7 @@ struct Samples {
 
 Samples FlyLemniscate(bool exact_hessian) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  FlightStackParams params = FlightStackParamsFor(vehicle, kModelSpinRate);
+  FlightStackParams params = FlightStackParamsFor(physics::MakeVehicleModel(vehicle), kModelSpinRate);
   params.use_indi = true;
   params.nmpc.exact_hessian = exact_hessian;
   // No CPU time limit in effect (the flight's is one period, 10 ms): the distribution is
@@ -132,14 +134,12 @@ BENCHMARK(BM_NmpcLemniscateFlight)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmar
 void BM_NmpcWarmSolveAtHover(benchmark::State& state) {
   const bool exact = state.range(0) != 0;
   const bool offset = state.range(1) != 0;
-  const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  FlightStackParams fp = FlightStackParamsFor(vehicle, kModelSpinRate);
+  const vehicle::VehicleModel model = physics::MakeVehicleModel(physics::DefaultSpinnerParams());
+  FlightStackParams fp = FlightStackParamsFor(model, kModelSpinRate);
   systems::NmpcParams params = fp.nmpc;
   params.exact_hessian = exact;
-  const systems::Nmpc nmpc(params);
-  const systems::NmpcModel& model = nmpc.model();
-  const double wz = model.Torque<double>(params.model.HoverThrusts())[2] /
-                    params.model.yaw_damping_n_m_s;
+  const systems::Nmpc nmpc(model, params);
+  const double wz = nmpc.model().Torque<double>(nmpc.hover_thrusts())[2] / params.yaw_damping_n_m_s;
   const Eigen::Vector3d target(0.0, 0.0, 1.0);
   vehicle::BodyState start;
   start.p_W = target + (offset ? Eigen::Vector3d(0.2, -0.1, 0.05) : Eigen::Vector3d::Zero());
@@ -151,7 +151,7 @@ void BM_NmpcWarmSolveAtHover(benchmark::State& state) {
     systems::planning::ReferencePoint r;
     r.time_s = k * horizon.dt_s;
     r.position = target;
-    r.collective_thrust_n = params.model.mass_kg * params.model.gravity_m_s2;
+    r.collective_thrust_n = model.mass_kg * model.gravity_m_s2;
     horizon.points.push_back(r);
   }
   systems::Simulator sim(nmpc);

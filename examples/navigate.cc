@@ -504,7 +504,7 @@ int Run(const study::StudyOptions& options) {
       diagrams::FlightStackParams s = examples::LoadFlightStackParams(stack_config, v);
       // The NMPC's yaw damping from this plate's steady spin.
       const double spin = physics::SpinnerPlant(v).CalcSteadyYawRate();
-      s = diagrams::FlightStackParamsFor(v, spin, s);
+      s = diagrams::FlightStackParamsFor(s.model, spin, s);
       const std::string ply = "map_" + key + ".ply";
       const Flight f = Fly(v, world, garage, s, options.seed(), "plates " + key,
                            (options.out_dir() / ply).string(), progress);

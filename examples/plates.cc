@@ -152,8 +152,8 @@ StudyConfig ReadStudy(const study::Config& c, const SpinnerParams& vehicle) {
   return s;
 }
 
-systems::HoverControllerParams ReadController(const study::Config& c, const SpinnerParams& v) {
-  systems::HoverControllerParams p = examples::HoverControllerParamsFor(v);
+systems::HoverControllerParams ReadController(const study::Config& c) {
+  systems::HoverControllerParams p;
   p.position_gain_1_s = c.GetDouble("controller.position_gain_1_s");
   p.velocity_gain_1_s = c.GetDouble("controller.velocity_gain_1_s");
   p.max_speed_m_s = c.GetDouble("controller.max_speed_m_s");
@@ -277,7 +277,8 @@ Flight Fly(const SpinnerParams& vehicle, const systems::HoverControllerParams& c
            const StudyConfig& s, const std::string& label, bool progress) {
   systems::DiagramBuilder builder;
   auto* plant = builder.AddNamedSystem<SpinnerPlant>("plant", vehicle);
-  auto* controller = builder.AddNamedSystem<systems::HoverController>("controller", control);
+  auto* controller = builder.AddNamedSystem<systems::HoverController>(
+      "controller", physics::MakeVehicleModel(vehicle), control);
   auto* ref = builder.AddNamedSystem<systems::Constant>("position_ref",
                                                        Eigen::Vector3d(0.0, 0.0, s.altitude_m));
   auto* still = builder.AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
@@ -350,7 +351,7 @@ int Run(const study::StudyOptions& options) {
   const study::Config& config = options.config();
   const SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const StudyConfig s = ReadStudy(config, vehicle);
-  const systems::HoverControllerParams control = ReadController(config, vehicle);
+  const systems::HoverControllerParams control = ReadController(config);
   const bool progress = !options.quiet();
   study::Results results;
   const auto wall0 = std::chrono::steady_clock::now();

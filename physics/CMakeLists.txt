@@ -7,10 +7,9 @@ spinner_library(NAME spinner_physics
 # The files that include Simbody.h (see cmake/SpinnerDependencies.cmake).
 spinner_sources_include_simbody(simbody_plant.cc simbody_native_run.cc)
 
-# --- The SPINNER vehicle (issue 4) ---------------------------------------------
+# --- The SPINNER vehicle -------------------------------------------------------
 # configs/spinner.yaml is compiled in as the vehicle's defaults (DefaultSpinnerYaml());
-# editing it re-runs CMake. The examples::Config binding of SpinnerParams is inline
-# (spinner_params.h), so spinner_physics does not link spinner_examples_support.
+# editing it re-runs CMake. LoadSpinnerParams reads it through spinner_study's Config.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${PROJECT_SOURCE_DIR}/configs/spinner.yaml)
 file(READ ${PROJECT_SOURCE_DIR}/configs/spinner.yaml SPINNER_VEHICLE_YAML)
@@ -27,6 +26,6 @@ target_sources(spinner_physics PRIVATE
   ${CMAKE_CURRENT_BINARY_DIR}/spinner_yaml.cc)
 spinner_sources_include_simbody(spinner_plant.cc)
 
-# --- Scenes and the Embree ray caster (issue 5) ----------------------------------
+# --- Scenes and the Embree ray caster ----------------------------------------------
 target_sources(spinner_physics PRIVATE scene.cc scene_generators.cc obj_loader.cc)
 target_link_libraries(spinner_physics PRIVATE embree tinyobjloader::tinyobjloader)

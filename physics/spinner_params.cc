@@ -8,9 +8,9 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 
 #include "spinner/physics/rotor_aero.h"
+#include "spinner/study/config.h"
 
 namespace spinner::physics {
 
@@ -105,31 +105,42 @@ std::string ListOf(const Names& names) {
   return out;
 }
 
-void CheckSchema(const ParamSource& c) {
+// The full path of `path` under the view `c` (the `spinner` subtree of a study's config).
+std::string FullPath(const study::Config& c, std::string_view path) {
+  return c.prefix().empty() ? std::string(path) : c.prefix() + "." + std::string(path);
+}
+
+[[noreturn]] void ThrowUnknown(const study::Config& c, const std::string& path,
+                               const std::string& expected) {
+  throw study::ConfigError(c.Where(path) + ": unknown config key '" + FullPath(c, path) +
+                           "' (expected one of: " + expected + ")");
+}
+
+void CheckSchema(const study::Config& c) {
   const auto& schema = Schema();
-  for (const std::string& key : c.Keys("")) {
+  for (const std::string& key : c.Keys()) {
     const auto s = std::find_if(schema.begin(), schema.end(),
                                 [&](const Section& sec) { return key == sec.name; });
     if (s == schema.end()) {
       std::vector<const char*> names;
       for (const auto& sec : schema) names.push_back(sec.name);
-      c.ThrowUnknown(key, ListOf(names));
+      ThrowUnknown(c, key, ListOf(names));
     }
-    for (const std::string& leaf : c.Keys(key)) {
+    for (const std::string& leaf : c.Sub(key).Keys()) {
       if (std::find(s->keys.begin(), s->keys.end(), leaf) == s->keys.end()) {
-        c.ThrowUnknown(key + "." + leaf, ListOf(s->keys));
+        ThrowUnknown(c, key + "." + leaf, ListOf(s->keys));
       }
     }
   }
   for (const auto& sec : schema) {
     for (const char* leaf : sec.keys) {
       const std::string path = std::string(sec.name) + "." + leaf;
-      if (!c.Has(path)) c.ThrowMissing(path);
+      if (!c.Has(path)) throw study::ConfigError("missing config key '" + FullPath(c, path) + "'");
     }
   }
 }
 
-std::vector<double> Numbers(const ParamSource& c, const std::string& key, size_t n) {
+std::vector<double> Numbers(const study::Config& c, const std::string& key, size_t n) {
   std::vector<double> v = c.GetDoubles(key);
   if (v.size() != n) {
     c.ThrowInvalid(key, "expects " + std::to_string(n) + " numbers, got " +
@@ -146,25 +157,8 @@ double SpinnerParams::thrust_coeff_n_s2() const {
   return thrust_coeff_n_per_rpm2 / (kRpmToRadS * kRpmToRadS);
 }
 
-Eigen::Matrix3d SpinnerParams::CalcAllocationMatrix() const {
-  Eigen::Matrix3d M;
-  for (int i = 0; i < 3; ++i) {
-    M(0, i) = 1.0;
-    M(1, i) = rotor_xy_m[static_cast<size_t>(i)].y();
-    M(2, i) = -rotor_xy_m[static_cast<size_t>(i)].x();
-  }
-  return M;
-}
-
-Eigen::Matrix<double, 4, 3> SpinnerParams::CalcFullAllocationMatrix() const {
-  Eigen::Matrix<double, 4, 3> M;
-  M.topRows<3>() = CalcAllocationMatrix();
-  for (int i = 0; i < 3; ++i) M(3, i) = -spin[i] * torque_coeff_m;
-  return M;
-}
-
 Eigen::Vector3d SpinnerParams::CalcHoverThrusts() const {
-  return CalcAllocationMatrix().lu().solve(Eigen::Vector3d(mass_kg * gravity_m_s2, 0.0, 0.0));
+  return MakeVehicleModel(*this).CalcHoverThrusts();
 }
 
 Eigen::Vector3d SpinnerParams::CalcHoverRpm() const {
@@ -193,7 +187,7 @@ void ValidateSpinnerParams(const SpinnerParams& p) {
             "entries must be +1 or -1, got " + Num(p.spin[i]));
   }
   Require(std::isfinite(p.hub_height_m), "rotors.hub_height_m", "must be finite");
-  const double det = p.CalcAllocationMatrix().determinant();
+  const double det = MakeVehicleModel(p).CalcAllocationMatrix().determinant();
   Require(std::abs(det) > 1e-6, "rotors.xy_m",
           "gives a singular allocation matrix (Eq. 5; det = " + Num(det) +
               "): the hubs must not be collinear");
@@ -277,7 +271,7 @@ void ValidateSpinnerParams(const SpinnerParams& p) {
 
 std::string_view DefaultSpinnerYaml() { return internal::kSpinnerYaml; }
 
-SpinnerParams LoadSpinnerParams(const ParamSource& c) {
+SpinnerParams LoadSpinnerParams(const study::Config& c) {
   CheckSchema(c);
   SpinnerParams p;
   p.mass_kg = c.GetDouble("airframe.mass_kg");
@@ -328,6 +322,34 @@ SpinnerParams LoadSpinnerParams(const ParamSource& c) {
     c.ThrowInvalid(e.key(), e.why());
   }
   return p;
+}
+
+SpinnerParams DefaultSpinnerParams() {
+  static const SpinnerParams params =
+      LoadSpinnerParams(study::Config::FromDefaults(DefaultSpinnerYaml()).Sub("spinner"));
+  return params;
+}
+
+SpinnerParams LoadSpinnerParamsFile(const std::filesystem::path& path) {
+  study::Config config = study::Config::FromDefaults(DefaultSpinnerYaml());
+  config.MergeFile(path);
+  return LoadSpinnerParams(config.Sub("spinner"));
+}
+
+vehicle::VehicleModel MakeVehicleModel(const SpinnerParams& p) {
+  vehicle::VehicleModel m;
+  m.mass_kg = p.mass_kg;
+  m.gravity_m_s2 = p.gravity_m_s2;
+  m.inertia_kg_m2 = p.inertia_kg_m2;
+  m.drag_kg_s = p.drag_kg_s;
+  m.rotor_xy_m = p.rotor_xy_m;
+  m.spin = p.spin;
+  m.thrust_coeff_n_per_rpm2 = p.thrust_coeff_n_per_rpm2;
+  m.torque_coeff_m = p.torque_coeff_m;
+  m.min_rpm = p.min_rpm;
+  m.max_rpm = p.max_rpm;
+  m.motor_time_constant_s = p.motor_time_constant_s;
+  return m;
 }
 
 }  // namespace spinner::physics

@@ -13,10 +13,6 @@
 /// are the whole vehicle's (Table II); the plant gives part of them to the
 /// three rotor bodies and the rest to the airframe.
 ///
-/// Linking: spinner_physics holds the struct, the validation, the YAML text
-/// and LoadSpinnerParams(const ParamSource&); the study::Config overloads
-/// are inline, so a program that calls them links spinner_examples_support.
-///
 /// Validation: LoadSpinnerParams rejects, with a one-line ConfigError naming
 /// the key and where its value came from, (a) a key that is not in the schema
 /// below or a missing one, (b) a value of the wrong type, (c) a value out of
@@ -42,15 +38,17 @@
 
 #include <array>
 #include <filesystem>
-#include <string>
 #include <string_view>
-#include <vector>
 
 #include <Eigen/Core>
 
-#include "spinner/study/config.h"
 #include "spinner/physics/anti_torque_plate.h"
 #include "spinner/physics/ground_contact.h"
+#include "spinner/vehicle/vehicle_model.h"
+
+namespace spinner::study {
+class Config;
+}  // namespace spinner::study
 
 namespace spinner::physics {
 
@@ -103,11 +101,8 @@ struct SpinnerParams {
   // --- Derived ---------------------------------------------------------------
   /// k_t in N/(rad/s)^2.
   double thrust_coeff_n_s2() const;
-  /// Rows T, tau_x, tau_y of Eq. 5 for thrusts u: [1 1 1; y_i; -x_i].
-  Eigen::Matrix3d CalcAllocationMatrix() const;
-  /// All of Eq. 5: the three rows above and the yaw row -spin_i k_y.
-  Eigen::Matrix<double, 4, 3> CalcFullAllocationMatrix() const;
-  /// Thrusts (N) that balance m g with zero roll and pitch moment (Eq. 5 solved).
+  /// Thrusts (N) that balance m g with zero roll and pitch moment (Eq. 5 solved:
+  /// MakeVehicleModel(*this).CalcHoverThrusts()).
   Eigen::Vector3d CalcHoverThrusts() const;
   /// The same as rotor speeds, rev/min.
   Eigen::Vector3d CalcHoverRpm() const;
@@ -120,81 +115,21 @@ std::string_view DefaultSpinnerYaml();
 /// "SpinnerParams: <key>: <why>" with the config key (e.g. airframe.mass_kg).
 void ValidateSpinnerParams(const SpinnerParams& params);
 
-/// A read-only view of a configuration subtree, so that spinner_physics need
-/// not link examples/support (which links spinner_physics): the binding to
-/// study::Config below is inline and compiled where it is used.
-class ParamSource {
- public:
-  virtual ~ParamSource() = default;
-  /// Keys of the map at `path` ("" = this subtree), in file order.
-  virtual std::vector<std::string> Keys(std::string_view path) const = 0;
-  virtual bool Has(std::string_view path) const = 0;
-  virtual double GetDouble(std::string_view path) const = 0;
-  virtual std::vector<double> GetDoubles(std::string_view path) const = 0;
-  virtual bool GetBool(std::string_view path) const = 0;
-  /// Each throws the source's user-input error (study::ConfigError).
-  [[noreturn]] virtual void ThrowInvalid(std::string_view path, std::string_view why) const = 0;
-  [[noreturn]] virtual void ThrowUnknown(std::string_view path,
-                                         std::string_view expected) const = 0;
-  [[noreturn]] virtual void ThrowMissing(std::string_view path) const = 0;
-};
-
-/// Reads and validates a `spinner` subtree (see the file comment).
-SpinnerParams LoadSpinnerParams(const ParamSource& spinner);
-
-namespace internal {
-/// ParamSource over an study::Config subtree.
-class ConfigParamSource final : public ParamSource {
- public:
-  explicit ConfigParamSource(const study::Config& config) : config_(config) {}
-  std::vector<std::string> Keys(std::string_view path) const override {
-    return path.empty() ? config_.Keys() : config_.Sub(path).Keys();
-  }
-  bool Has(std::string_view path) const override { return config_.Has(path); }
-  double GetDouble(std::string_view path) const override { return config_.GetDouble(path); }
-  std::vector<double> GetDoubles(std::string_view path) const override {
-    return config_.GetDoubles(path);
-  }
-  bool GetBool(std::string_view path) const override { return config_.GetBool(path); }
-  [[noreturn]] void ThrowInvalid(std::string_view path, std::string_view why) const override {
-    config_.ThrowInvalid(path, why);
-  }
-  [[noreturn]] void ThrowUnknown(std::string_view path, std::string_view expected) const override {
-    throw study::ConfigError(config_.Where(path) + ": unknown config key '" + Full(path) +
-                                "' (expected one of: " + std::string(expected) + ")");
-  }
-  [[noreturn]] void ThrowMissing(std::string_view path) const override {
-    throw study::ConfigError("missing config key '" + Full(path) + "'");
-  }
-
- private:
-  std::string Full(std::string_view path) const {
-    return config_.prefix().empty() ? std::string(path)
-                                    : config_.prefix() + "." + std::string(path);
-  }
-  const study::Config& config_;
-};
-}  // namespace internal
-
-/// Reads and validates the `spinner` subtree of a study's configuration
-/// (pass config.Sub("spinner")). @throws study::ConfigError naming the key.
-inline SpinnerParams LoadSpinnerParams(const study::Config& spinner) {
-  return LoadSpinnerParams(internal::ConfigParamSource(spinner));
-}
+/// Reads and validates the `spinner` subtree of a study's configuration (pass
+/// config.Sub("spinner"); see the file comment). @throws study::ConfigError naming the key.
+SpinnerParams LoadSpinnerParams(const study::Config& spinner);
 
 /// The defaults of configs/spinner.yaml.
-inline SpinnerParams DefaultSpinnerParams() {
-  static const SpinnerParams params =
-      LoadSpinnerParams(study::Config::FromDefaults(DefaultSpinnerYaml()).Sub("spinner"));
-  return params;
-}
+SpinnerParams DefaultSpinnerParams();
 
 /// The defaults overlaid with the YAML file at `path` (same layout, a top-level
 /// `spinner:` key). @throws study::ConfigError naming the file, line and key.
-inline SpinnerParams LoadSpinnerParamsFile(const std::filesystem::path& path) {
-  study::Config config = study::Config::FromDefaults(DefaultSpinnerYaml());
-  config.MergeFile(path);
-  return LoadSpinnerParams(config.Sub("spinner"));
-}
+SpinnerParams LoadSpinnerParamsFile(const std::filesystem::path& path);
+
+/// The vehicle as the flight software models it (vehicle/vehicle_model.h): the plant's
+/// nominal mass, g, J, D, hubs, spins, k_t, k_y, rpm limits and motor time constant -- the
+/// paper's Eqs. 1-5, without the plant's extra effects (rotor aerodynamics, plates,
+/// gyroscopics, ground).
+vehicle::VehicleModel MakeVehicleModel(const SpinnerParams& params);
 
 }  // namespace spinner::physics

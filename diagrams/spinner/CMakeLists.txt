@@ -1,5 +1,5 @@
-# diagrams/spinner: the SPINNER assemblies -- the flight stack (issue 6, with its LIO: issue 7),
-# the simulated vehicle, and the hardware vehicle (issue 8).
+# diagrams/spinner: the SPINNER assemblies -- the flight stack (with its LIO), the simulated
+# vehicle, and the hardware vehicle.
 spinner_library(NAME spinner_diagrams_spinner EXPORT_NAME assemblies
   SOURCES flight_stack.cc simulated_vehicle.cc hardware_vehicle.cc
   DEPS spinner_diagrams spinner_systems_controllers spinner_systems_planning spinner_physics

@@ -12,31 +12,10 @@ namespace spinner::diagrams {
 using systems::planning::TrajectorySource;
 using systems::planning::TrajectorySourceParams;
 
-FlightStackParams FlightStackParamsFor(const physics::SpinnerParams& vehicle,
+FlightStackParams FlightStackParamsFor(const vehicle::VehicleModel& model,
                                        double model_spin_rate_rad_s, FlightStackParams gains) {
-  systems::NmpcModelParams& m = gains.nmpc.model;
-  m.mass_kg = vehicle.mass_kg;
-  m.gravity_m_s2 = vehicle.gravity_m_s2;
-  m.inertia_kg_m2 = vehicle.inertia_kg_m2;
-  m.drag_kg_s = vehicle.drag_kg_s;
-  m.rotor_xy_m = vehicle.rotor_xy_m;
-  m.spin = vehicle.spin;
-  m.torque_coeff_m = vehicle.torque_coeff_m;
-  m.yaw_damping_n_m_s = m.YawDampingForSpinRate(model_spin_rate_rad_s);
-  gains.nmpc.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
-  gains.nmpc.min_rpm = vehicle.min_rpm;
-  gains.nmpc.max_rpm = vehicle.max_rpm;
-  gains.indi.inertia_kg_m2 = vehicle.inertia_kg_m2;
-  gains.indi.rotor_xy_m = vehicle.rotor_xy_m;
-  gains.indi.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
-  gains.indi.min_rpm = vehicle.min_rpm;
-  gains.indi.max_rpm = vehicle.max_rpm;
-  gains.disturbance.mass_kg = vehicle.mass_kg;
-  gains.disturbance.drag_kg_s = vehicle.drag_kg_s;
-  gains.disturbance.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
-  gains.flatness.mass_kg = vehicle.mass_kg;
-  gains.flatness.gravity_m_s2 = vehicle.gravity_m_s2;
-  gains.flatness.drag_kg_s = vehicle.drag_kg_s;
+  gains.model = model;
+  gains.nmpc.yaw_damping_n_m_s = systems::CalcYawDampingForSpinRate(model, model_spin_rate_rad_s);
   return gains;
 }
 
@@ -46,12 +25,11 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
   if (builder == nullptr) throw std::invalid_argument("AddFlightStack: builder is null");
   FlightStack stack;
   TrajectorySourceParams source_params;
-  source_params.flatness = params.flatness;
   source_params.horizon_steps = params.nmpc.horizon_stages;
   source_params.horizon_dt_s = params.nmpc.stage_dt_s;
   stack.trajectory = builder->AddNamedSystem<TrajectorySource>("trajectory", std::move(trajectory),
-                                                               source_params);
-  stack.nmpc = builder->AddNamedSystem<systems::Nmpc>("nmpc", params.nmpc);
+                                                               params.model, source_params);
+  stack.nmpc = builder->AddNamedSystem<systems::Nmpc>("nmpc", params.model, params.nmpc);
   builder->Connect(stack.trajectory->get_horizon_output_port(),
                    stack.nmpc->get_reference_input_port());
   auto* state_in = builder->AddNamedSystem<systems::PassThrough>("state_in", vehicle::BodyState::kSize);
@@ -69,7 +47,7 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
   bool rpm_used = false;
   if (params.use_disturbance_observer) {
     stack.disturbance = builder->AddNamedSystem<systems::DisturbanceObserver>(
-        "disturbance_observer", params.disturbance);
+        "disturbance_observer", params.model, params.disturbance);
     builder->Connect(state_in->get_output_port(0), stack.disturbance->get_state_input_port());
     builder->Connect(rpm_in->get_output_port(0), stack.disturbance->get_rpm_meas_input_port());
     builder->Connect(stack.disturbance->get_disturbance_output_port(),
@@ -82,7 +60,7 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
     builder->Connect(zero->get_output_port(0), stack.nmpc->get_disturbance_input_port());
   }
   if (params.use_indi) {
-    stack.indi = builder->AddNamedSystem<systems::Indi>("indi", params.indi);
+    stack.indi = builder->AddNamedSystem<systems::Indi>("indi", params.model, params.indi);
     builder->Connect(stack.nmpc->get_thrusts_output_port(),
                      stack.indi->get_thrusts_ref_input_port());
     builder->Connect(stack.nmpc->get_wdot_ref_output_port(),
@@ -92,9 +70,8 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
     stack.rpm_cmd = &stack.indi->get_rpm_cmd_output_port();
     rpm_used = true;
   } else {
-    stack.thrust_to_rpm = builder->AddNamedSystem<systems::ThrustToRpm>(
-        "thrust_to_rpm", params.nmpc.thrust_coeff_n_per_rpm2, params.nmpc.min_rpm,
-        params.nmpc.max_rpm);
+    stack.thrust_to_rpm =
+        builder->AddNamedSystem<systems::ThrustToRpm>("thrust_to_rpm", params.model);
     builder->Connect(stack.nmpc->get_thrusts_output_port(),
                      stack.thrust_to_rpm->get_thrusts_input_port());
     stack.rpm_cmd = &stack.thrust_to_rpm->get_rpm_cmd_output_port();

@@ -11,6 +11,11 @@
 ///        |                         [DisturbanceObserver] <-- accel (specific force, B), rpm_meas
 ///        +--------------------------------------^
 /// @endcode
+/// Every block of the stack flies on one vehicle::VehicleModel (FlightStackParams::model): what
+/// the flight software believes about the vehicle, which may differ from the plant it flies
+/// (physics::MakeVehicleModel gives the plant's nominal values; vehicle::ApplyModelError makes
+/// them wrong by a known amount).
+///
 /// With use_indi = false (the ablation "nmpc_only") a ThrustToRpm block takes INDI's place:
 /// the NMPC's thrusts go to the motors through u = k_t rpm^2 alone, and gyro is not used (its
 /// port is null in FlightStack). With use_disturbance_observer = false the NMPC's disturbance
@@ -32,23 +37,24 @@
 #include <memory>
 
 #include "spinner/diagrams/diagram_builder.h"
-#include "spinner/physics/spinner_params.h"
 #include "spinner/systems/controllers/disturbance_observer.h"
 #include "spinner/systems/controllers/indi.h"
 #include "spinner/systems/controllers/nmpc.h"
 #include "spinner/systems/controllers/thrust_to_rpm.h"
 #include "spinner/systems/estimators/lidar_inertial_odometry.h"
-#include "spinner/systems/planning/flatness.h"
 #include "spinner/systems/planning/trajectory.h"
 #include "spinner/systems/planning/trajectory_source.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::diagrams {
 
 struct FlightStackParams {
+  /// The controllers', the observer's and the flatness map's vehicle (no default: set it,
+  /// e.g. with FlightStackParamsFor).
+  vehicle::VehicleModel model;
   systems::NmpcParams nmpc;
   systems::IndiParams indi;
   systems::DisturbanceObserverParams disturbance;
-  systems::planning::FlatnessParams flatness;
   bool use_indi = true;
   bool use_disturbance_observer = true;
   /// kExternal: the state comes in on `state` (a StateSensor, or ground truth); kLio: the
@@ -58,11 +64,10 @@ struct FlightStackParams {
   systems::estimators::LidarInertialOdometryParams lio;
 };
 
-/// The controllers' and the observer's vehicle fields (mass, g, J, D, rotor positions and
-/// spins, k_t, k_y, rpm limits) from `vehicle` -- Eqs. 2-6, not the plant's extra effects -- and the NMPC model's
-/// yaw damping from the steady spin rate a hover test measures (nmpc_model.h).
-/// `gains` supplies everything else (rates, weights, filters).
-FlightStackParams FlightStackParamsFor(const physics::SpinnerParams& vehicle,
+/// `gains` (rates, weights, filters, estimator) flying on `model`, with the NMPC model's yaw
+/// damping from the steady spin rate a hover test measures (CalcYawDampingForSpinRate).
+/// @throws std::invalid_argument unless the spin rate is finite and positive.
+FlightStackParams FlightStackParamsFor(const vehicle::VehicleModel& model,
                                        double model_spin_rate_rad_s,
                                        FlightStackParams gains = {});
 
@@ -85,7 +90,7 @@ struct FlightStack {
 };
 
 /// Adds and wires the stack (file comment). @throws std::invalid_argument from the blocks'
-/// parameter checks, or if the NMPC's horizon and the source's disagree.
+/// parameter checks (params.model's among them).
 FlightStack AddFlightStack(systems::DiagramBuilder* builder,
                            std::shared_ptr<const systems::planning::Trajectory> trajectory,
                            const FlightStackParams& params);

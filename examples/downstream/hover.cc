@@ -14,24 +14,17 @@
 #include "spinner/physics/spinner_plant.h"
 #include "spinner/systems/controllers/hover_controller.h"
 #include "spinner/systems/primitives/constant.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 int main() {
   using namespace spinner;
-  const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();  // configs/spinner.yaml
-
-  // The controller's model of the vehicle: the plant's nominal values.
-  systems::HoverControllerParams control;
-  control.mass_kg = vehicle.mass_kg;
-  control.gravity_m_s2 = vehicle.gravity_m_s2;
-  control.inertia_kg_m2 = vehicle.inertia_kg_m2;
-  control.rotor_xy_m = vehicle.rotor_xy_m;
-  control.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
-  control.min_rpm = vehicle.min_rpm;
-  control.max_rpm = vehicle.max_rpm;
+  const physics::SpinnerParams params = physics::DefaultSpinnerParams();  // configs/spinner.yaml
+  // The controller's model of the vehicle (Eqs. 1-5): the plant's nominal values.
+  const vehicle::VehicleModel model = physics::MakeVehicleModel(params);
 
   systems::DiagramBuilder builder;
-  auto* plant = builder.AddNamedSystem<physics::SpinnerPlant>("plant", vehicle);
-  auto* controller = builder.AddNamedSystem<systems::HoverController>("controller", control);
+  auto* plant = builder.AddNamedSystem<physics::SpinnerPlant>("plant", params);
+  auto* controller = builder.AddNamedSystem<systems::HoverController>("controller", model);
   auto* target = builder.AddNamedSystem<systems::Constant>("target", Eigen::Vector3d(0, 0, 1));
   auto* air = builder.AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
   builder.Connect(plant->get_state_output_port(), controller->get_state_input_port());

@@ -1,5 +1,6 @@
 #include "examples/support/flight_config.h"
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -12,6 +13,18 @@ namespace spinner::examples {
 namespace {
 
 constexpr const char* kYaml = R"(controller:
+  # What the flight stack believes about the vehicle (vehicle/vehicle_model.h): the plant's
+  # nominal values (spinner.*) unless these say otherwise.
+  model:
+    mass_kg: 0.0                         # the model's mass; 0: the plant's (spinner.airframe.mass_kg)
+  model_error:                           # scale factors on the model, 1 = exact, each in [0.5, 2]
+    mass: 1.0
+    inertia: 1.0                         # every entry of J
+    drag: 1.0                            # every entry of D
+    thrust_coeff: 1.0                    # k_t
+    torque_coeff: 1.0                    # k_y
+    motor_time_constant: 1.0             # carried by the model; no controller uses the motor lag
+    com_offset_m: [0.0, 0.0, 0.0]        # the believed centre of mass, B from the true one
   nmpc:                                  # systems/controllers/nmpc.h
     rate_hz: 100.0
     horizon_stages: 20                   # paper
@@ -117,8 +130,53 @@ std::string FlightConfigYaml(std::string_view estimator, bool real_time) {
   return yaml;
 }
 
+vehicle::VehicleModel LoadControllerModel(const study::Config& c,
+                                          const physics::SpinnerParams& plant) {
+  vehicle::VehicleModel nominal = physics::MakeVehicleModel(plant);
+  const std::string mass_key = "controller.model.mass_kg";
+  const double mass = c.GetDouble(mass_key);
+  if (!(mass >= 0.0)) c.ThrowInvalid(mass_key, "must be positive (or 0: the plant's mass)");
+  if (mass > 0.0) nominal.mass_kg = mass;
+  vehicle::VehicleModelError error;
+  error.mass = c.GetDouble("controller.model_error.mass");
+  error.inertia = c.GetDouble("controller.model_error.inertia");
+  error.drag = c.GetDouble("controller.model_error.drag");
+  error.thrust_coeff = c.GetDouble("controller.model_error.thrust_coeff");
+  error.torque_coeff = c.GetDouble("controller.model_error.torque_coeff");
+  error.motor_time_constant = c.GetDouble("controller.model_error.motor_time_constant");
+  error.com_offset_m = Fixed<3>(c, "controller.model_error.com_offset_m");
+  vehicle::VehicleModel model;
+  try {
+    model = vehicle::ApplyModelError(nominal, error);
+  } catch (const std::invalid_argument& e) {
+    Rethrow(c, "controller.model_error", e);
+  }
+  // The scale factors keep every value positive; what can still fail is the whole: a model that
+  // cannot hover within the plant's motors, or whose centre of mass is outside the rotors.
+  try {
+    vehicle::ValidateVehicleModel(model);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    if (what.find("rotor_xy_m") != std::string::npos) {
+      c.ThrowInvalid("controller.model_error.com_offset_m",
+                     "moves the model's centre of mass out of the rotor triangle (" + what + ")");
+    }
+    std::string key = "controller.model_error.thrust_coeff";
+    if (error.mass != 1.0) {
+      key = "controller.model_error.mass";
+    } else if (mass > 0.0) {
+      key = mass_key;
+    }
+    std::ostringstream why;
+    why << "the model (mass " << model.mass_kg << " kg, k_t " << model.thrust_coeff_n_per_rpm2
+        << " N/rpm^2) cannot hover within spinner.motors.max_rpm (" << what << ")";
+    c.ThrowInvalid(key, why.str());
+  }
+  return model;
+}
+
 diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
-                                                  const physics::SpinnerParams& vehicle) {
+                                                  const physics::SpinnerParams& plant) {
   diagrams::FlightStackParams gains;
   systems::NmpcParams& n = gains.nmpc;
   n.rate_hz = c.GetDouble("controller.nmpc.rate_hz");
@@ -169,7 +227,8 @@ diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
   }
   const double spin = c.GetDouble("controller.nmpc.model_spin_rate_rad_s");
   if (!(spin > 0.0)) c.ThrowInvalid("controller.nmpc.model_spin_rate_rad_s", "must be positive");
-  diagrams::FlightStackParams p = diagrams::FlightStackParamsFor(vehicle, spin, gains);
+  diagrams::FlightStackParams p =
+      diagrams::FlightStackParamsFor(LoadControllerModel(c, plant), spin, gains);
   try {
     systems::ValidateNmpcParams(p.nmpc);
   } catch (const std::invalid_argument& e) {

@@ -5,6 +5,9 @@
 ///
 /// @code
 ///   controller:
+///     model: mass_kg (0: the plant's)
+///     model_error: mass, inertia, drag, thrust_coeff, torque_coeff, motor_time_constant,
+///            com_offset_m [3]
 ///     nmpc:  rate_hz, horizon_stages, stage_dt_s, exact_hessian, max_solve_time_s,
 ///            max_iterations, tolerance, model_spin_rate_rad_s,
 ///            q_position [3], q_tilt [2], q_velocity [3], q_tilt_rate [3], q_thrust [3]
@@ -18,6 +21,12 @@
 ///     state: rate_hz, sigma_position_m, sigma_position_drift_m, position_drift_time_s,
 ///            sigma_velocity_m_s, sigma_attitude_rad, sigma_rate_rad_s, sigma_rate_bias_rad_s
 /// @endcode
+/// controller.model and controller.model_error set what the flight stack believes about the
+/// vehicle (vehicle::VehicleModel): the plant's nominal model (spinner.*, through
+/// physics::MakeVehicleModel), its mass replaced by controller.model.mass_kg unless that is 0,
+/// then vehicle::ApplyModelError with the scale factors (1 = exact, each in [0.5, 2]) and the
+/// believed centre of mass com_offset_m (B, from the true one; 0 = none).
+///
 /// A study puts FlightConfigYaml() into its defaults. The NMPC's first solve is one state
 /// sample after t = 0 (NmpcParams::start_offset_s), so that it never reads the state feed
 /// before its first sample. A value that a block rejects is reported as a ConfigError naming
@@ -31,6 +40,7 @@
 #include "spinner/physics/scene.h"
 #include "spinner/physics/spinner_params.h"
 #include "spinner/systems/sensors/state_sensor.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::examples {
 
@@ -40,10 +50,16 @@ std::string_view FlightConfigYaml();
 /// with real_time the NMPC's time limit at one period (max_solve_time_s 0: spinner-fly's).
 std::string FlightConfigYaml(std::string_view estimator, bool real_time);
 
-/// controller.* over the vehicle's fields (diagrams::FlightStackParamsFor).
-/// @throws ConfigError naming the key.
+/// The flight stack's model of `plant` (controller.model, controller.model_error: the file
+/// comment). @throws ConfigError naming the key (a value out of range, or a model that cannot
+/// hover within the plant's motor limits or whose centre of mass leaves the rotor triangle).
+vehicle::VehicleModel LoadControllerModel(const study::Config& config,
+                                          const physics::SpinnerParams& plant);
+
+/// controller.* for a flight of `plant`: the gains on LoadControllerModel's model
+/// (diagrams::FlightStackParamsFor). @throws ConfigError naming the key.
 diagrams::FlightStackParams LoadFlightStackParams(const study::Config& config,
-                                                  const physics::SpinnerParams& vehicle);
+                                                  const physics::SpinnerParams& plant);
 
 /// The world a study without its own scene flies in with estimator = lio: lio_scene.name's
 /// default scene, moved so that lio_scene.origin_m is the study's origin.

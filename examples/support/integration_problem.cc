@@ -457,8 +457,7 @@ class SpinnerHoverProblem final : public IntegrationProblem {
     }
     const Eigen::Vector3d position(0.0, 0.0, p.altitude_m);
     systems::DiagramBuilder builder;
-    systems_ = AddSpinnerHover(&builder, p.vehicle, HoverControllerParamsFor(p.vehicle, p.controller),
-                               position);
+    systems_ = AddSpinnerHover(&builder, p.vehicle, p.controller, position);
     diagram_ = builder.Build();
     w0_ = p.steady_spin ? systems_.plant->CalcSteadyYawRate() : p.yaw_rate_rad_s;
     if (!(std::isfinite(w0_) && std::abs(w0_) > 0.0)) {

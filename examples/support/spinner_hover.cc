@@ -6,25 +6,14 @@
 
 namespace spinner::examples {
 
-systems::HoverControllerParams HoverControllerParamsFor(const physics::SpinnerParams& vehicle,
-                                                        systems::HoverControllerParams gains) {
-  gains.mass_kg = vehicle.mass_kg;
-  gains.gravity_m_s2 = vehicle.gravity_m_s2;
-  gains.inertia_kg_m2 = vehicle.inertia_kg_m2;
-  gains.rotor_xy_m = vehicle.rotor_xy_m;
-  gains.thrust_coeff_n_per_rpm2 = vehicle.thrust_coeff_n_per_rpm2;
-  gains.min_rpm = vehicle.min_rpm;
-  gains.max_rpm = vehicle.max_rpm;
-  return gains;
-}
-
 SpinnerHoverSystems AddSpinnerHover(systems::DiagramBuilder* builder,
                                     const physics::SpinnerParams& vehicle,
-                                    const systems::HoverControllerParams& controller,
+                                    const systems::HoverControllerParams& gains,
                                     const Eigen::Vector3d& position_ref_m) {
   SpinnerHoverSystems s;
   s.plant = builder->AddNamedSystem<physics::SpinnerPlant>("plant", vehicle);
-  s.controller = builder->AddNamedSystem<systems::HoverController>("controller", controller);
+  s.controller = builder->AddNamedSystem<systems::HoverController>(
+      "controller", physics::MakeVehicleModel(vehicle), gains);
   auto* ref = builder->AddNamedSystem<systems::Constant>("position_ref", position_ref_m);
   auto* still = builder->AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
   builder->Connect(s.plant->get_state_output_port(), s.controller->get_state_input_port());
@@ -45,11 +34,12 @@ void SetSpinningHover(const systems::Diagram& diagram, const SpinnerHoverSystems
                                  state);
 
   const systems::HoverControllerParams& c = systems.controller->params();
+  const vehicle::VehicleModel& m = systems.controller->model();
   double integral = 0.0;
   if (c.altitude_integral_gain > 0.0) {
-    const double thrust = c.thrust_coeff_n_per_rpm2 * state.rotor_rpm.squaredNorm();
+    const double thrust = m.thrust_coeff_n_per_rpm2 * state.rotor_rpm.squaredNorm();
     const double limit = c.max_integral_accel_m_s2 / c.altitude_integral_gain;
-    integral = std::clamp((thrust / c.mass_kg - c.gravity_m_s2) / c.altitude_integral_gain, -limit,
+    integral = std::clamp((thrust / m.mass_kg - m.gravity_m_s2) / c.altitude_integral_gain, -limit,
                           limit);
   }
   systems::Context& controller = diagram.GetMutableSubsystemContext(*systems.controller, context);

@@ -14,8 +14,7 @@
 /// events: the controller is continuous (its only state is the altitude-error integral), so an
 /// integrator runs it without restarts.
 ///
-/// Links spinner_physics and spinner_systems_controllers (spinner_physics must not link this
-/// library; see physics/spinner_params.h).
+/// The controller flies on the plant's nominal model (physics::MakeVehicleModel).
 
 #include <Eigen/Core>
 
@@ -27,22 +26,17 @@
 
 namespace spinner::examples {
 
-/// `gains` with its vehicle fields (mass, g, inertia, rotor positions, k_t, rpm limits) taken
-/// from `vehicle`, so that the controller's model is the vehicle's Eqs. 2-6.
-systems::HoverControllerParams HoverControllerParamsFor(const physics::SpinnerParams& vehicle,
-                                                        systems::HoverControllerParams gains = {});
-
 struct SpinnerHoverSystems {
   physics::SpinnerPlant* plant = nullptr;
   systems::HoverController* controller = nullptr;
 };
 
-/// Adds the plant, the controller, a constant position reference `position_ref_m` (W) and still
-/// air to `builder` and connects them as in the file comment. The caller may add more (a log)
-/// and then Build().
+/// Adds the plant, the controller (`gains` on MakeVehicleModel(vehicle)), a constant position
+/// reference `position_ref_m` (W) and still air to `builder` and connects them as in the file
+/// comment. The caller may add more (a log) and then Build().
 SpinnerHoverSystems AddSpinnerHover(systems::DiagramBuilder* builder,
                                     const physics::SpinnerParams& vehicle,
-                                    const systems::HoverControllerParams& controller,
+                                    const systems::HoverControllerParams& gains,
                                     const Eigen::Vector3d& position_ref_m);
 
 /// Puts `context` (of `diagram`, which holds `systems`) in a trimmed spinning hover: the

@@ -26,15 +26,12 @@ void ValidateDisturbanceObserverParams(const DisturbanceObserverParams& p) {
   positive("cutoff_hz", p.cutoff_hz);
   if (!(p.cutoff_hz < 0.5 * p.rate_hz)) bad("cutoff_hz", "must be below rate_hz / 2", p.cutoff_hz);
   positive("max_accel_m_s2", p.max_accel_m_s2);
-  positive("mass_kg", p.mass_kg);
-  positive("thrust_coeff_n_per_rpm2", p.thrust_coeff_n_per_rpm2);
-  for (int i = 0; i < 3; ++i)
-    if (!(p.drag_kg_s[i] >= 0.0) || !std::isfinite(p.drag_kg_s[i]))
-      bad("drag_kg_s", "must be finite and >= 0", p.drag_kg_s[i]);
 }
 
-DisturbanceObserver::DisturbanceObserver(const DisturbanceObserverParams& params)
-    : params_((ValidateDisturbanceObserverParams(params), params)) {
+DisturbanceObserver::DisturbanceObserver(const vehicle::VehicleModel& model,
+                                         const DisturbanceObserverParams& params)
+    : model_((vehicle::ValidateVehicleModel(model), model)),
+      params_((ValidateDisturbanceObserverParams(params), params)) {
   alpha_ = 1.0 - std::exp(-2.0 * M_PI * params_.cutoff_hz / params_.rate_hz);
   DeclareVectorInputPort("state", BodyState::kSize);
   DeclareVectorInputPort("specific_force", 3);
@@ -52,9 +49,9 @@ Eigen::Vector3d DisturbanceObserver::CalcRawDisturbance(const Eigen::VectorXd& x
                                                         const Eigen::Vector3d& rpm) const {
   const Eigen::Matrix3d r = BodyState::Attitude(x).normalized().toRotationMatrix();
   const Eigen::Vector3d v = BodyState::Velocity(x);
-  const double thrust = params_.thrust_coeff_n_per_rpm2 * rpm.squaredNorm();
-  const Eigen::Vector3d drag_w = r * params_.drag_kg_s.cwiseProduct(r.transpose() * v);
-  return r * s - (thrust * r.col(2) - drag_w) / params_.mass_kg;
+  const double thrust = model_.thrust_coeff_n_per_rpm2 * rpm.squaredNorm();
+  const Eigen::Vector3d drag_w = r * model_.drag_kg_s.cwiseProduct(r.transpose() * v);
+  return r * s - (thrust * r.col(2) - drag_w) / model_.mass_kg;
 }
 
 void DisturbanceObserver::Update(const Context& context, DiscreteValues* next) const {

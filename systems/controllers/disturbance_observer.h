@@ -22,12 +22,14 @@
 ///   d     <- d + alpha (d_raw - d),  alpha = 1 - exp(-2 pi f_c / rate_hz)   (first-order low pass)
 ///   d     <- d * min(1, max_accel / |d|)
 /// @endcode
-/// A non-finite input (or |q| < 0.5) holds d and counts the sample as rejected. Outputs depend
+/// with m, D and k_t those of the vehicle::VehicleModel it is given. A non-finite input (or
+/// |q| < 0.5) holds d and counts the sample as rejected. Outputs depend
 /// on state only, so the block closes no algebraic loop. It starts at d = 0.
 
 #include <Eigen/Core>
 
 #include "spinner/systems/framework/leaf_system.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::systems {
 
@@ -37,9 +39,6 @@ struct DisturbanceObserverParams {
   double rate_hz = 200.0;                       ///< the IMU's rate
   double cutoff_hz = 1.0;                       ///< f_c: below the accelerometer's noise, above gusts' rise
   double max_accel_m_s2 = 5.0;                  ///< |d| limit
-  double mass_kg = 1.15;
-  Eigen::Vector3d drag_kg_s{0.48, 0.50, 0.65};  ///< diag D
-  double thrust_coeff_n_per_rpm2 = 1.41e-8;     ///< k_t
 };
 
 /// Throws std::invalid_argument "DisturbanceObserverParams: <field> ..." naming the field.
@@ -47,8 +46,12 @@ void ValidateDisturbanceObserverParams(const DisturbanceObserverParams& params);
 
 class DisturbanceObserver final : public LeafSystem {
  public:
-  explicit DisturbanceObserver(const DisturbanceObserverParams& params);
+  /// @throws std::invalid_argument as ValidateVehicleModel and
+  /// ValidateDisturbanceObserverParams.
+  explicit DisturbanceObserver(const vehicle::VehicleModel& model,
+                               const DisturbanceObserverParams& params = {});
 
+  const vehicle::VehicleModel& model() const { return model_; }
   const DisturbanceObserverParams& params() const { return params_; }
   /// d_raw of the file comment (no filter), for tests.
   Eigen::Vector3d CalcRawDisturbance(const Eigen::VectorXd& state, const Eigen::Vector3d& specific_force,
@@ -65,6 +68,7 @@ class DisturbanceObserver final : public LeafSystem {
   void CalcDisturbance(const Context& context, Eigen::VectorXd* y) const;
   void CalcStatus(const Context& context, Eigen::VectorXd* y) const;
 
+  vehicle::VehicleModel model_;
   DisturbanceObserverParams params_;
   double alpha_ = 0.0;
 };

@@ -5,7 +5,6 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/LU>
 
 #include "spinner/vehicle/body_state.h"
 
@@ -30,16 +29,6 @@ void NonNegative(double v, const char* field) {
   Check(std::isfinite(v) && v >= 0.0, field, "finite and >= 0", v);
 }
 
-Eigen::Matrix3d Allocation(const HoverControllerParams& p) {
-  Eigen::Matrix3d M;
-  for (size_t i = 0; i < 3; ++i) {
-    M(0, static_cast<int>(i)) = 1.0;
-    M(1, static_cast<int>(i)) = p.rotor_xy_m[i].y();
-    M(2, static_cast<int>(i)) = -p.rotor_xy_m[i].x();
-  }
-  return M;
-}
-
 Eigen::Vector2d SaturateNorm(const Eigen::Vector2d& v, double limit) {
   const double n = v.norm();
   return n > limit ? Eigen::Vector2d(v * (limit / n)) : v;
@@ -48,18 +37,6 @@ Eigen::Vector2d SaturateNorm(const Eigen::Vector2d& v, double limit) {
 }  // namespace
 
 void ValidateHoverControllerParams(const HoverControllerParams& p) {
-  Positive(p.mass_kg, "mass_kg");
-  NonNegative(p.gravity_m_s2, "gravity_m_s2");
-  for (int i = 0; i < 3; ++i) Positive(p.inertia_kg_m2[i], "inertia_kg_m2");
-  for (const auto& xy : p.rotor_xy_m) {
-    Check(xy.allFinite(), "rotor_xy_m", "finite", xy.norm());
-  }
-  const double det = Allocation(p).determinant();
-  Check(std::abs(det) > 1e-6, "rotor_xy_m", "non-collinear (allocation det != 0)", det);
-  Positive(p.thrust_coeff_n_per_rpm2, "thrust_coeff_n_per_rpm2");
-  NonNegative(p.min_rpm, "min_rpm");
-  Positive(p.max_rpm, "max_rpm");
-  Check(p.min_rpm < p.max_rpm, "min_rpm", "below max_rpm", p.min_rpm);
   NonNegative(p.position_gain_1_s, "position_gain_1_s");
   NonNegative(p.velocity_gain_1_s, "velocity_gain_1_s");
   Positive(p.max_speed_m_s, "max_speed_m_s");
@@ -75,9 +52,12 @@ void ValidateHoverControllerParams(const HoverControllerParams& p) {
   Positive(p.attitude_damping, "attitude_damping");
 }
 
-HoverController::HoverController(const HoverControllerParams& params) : params_(params) {
+HoverController::HoverController(const vehicle::VehicleModel& model,
+                                 const HoverControllerParams& params)
+    : model_(model), params_(params) {
+  vehicle::ValidateVehicleModel(model_);
   ValidateHoverControllerParams(params_);
-  allocation_inverse_ = Allocation(params_).inverse();
+  allocation_inverse_ = model_.CalcAllocationInverse();
   DeclareVectorInputPort("state", BodyState::kSize);
   DeclareVectorInputPort("position_ref", 3);
   DeclareVectorOutputPort("rpm_cmd", 3, &HoverController::CalcRpm);
@@ -86,6 +66,7 @@ HoverController::HoverController(const HoverControllerParams& params) : params_(
 
 HoverController::Command HoverController::CalcCommand(const Context& context) const {
   const HoverControllerParams& p = params_;
+  const vehicle::VehicleModel& m = model_;
   const Eigen::VectorXd& x = get_input_port(0).Eval(context);
   const Eigen::VectorXd& ref = get_input_port(1).Eval(context);
   const Eigen::Vector3d pos = BodyState::Position(x);
@@ -104,25 +85,22 @@ HoverController::Command HoverController::CalcCommand(const Context& context) co
   a.z() = p.climb_rate_gain_1_s * (v_z - v.z()) + p.altitude_integral_gain * integral;
 
   // Desired thrust vector, tilt-limited.
-  Eigen::Vector3d F = p.mass_kg * (a + Eigen::Vector3d(0.0, 0.0, p.gravity_m_s2));
-  F.z() = std::max(F.z(), 0.1 * p.mass_kg * p.gravity_m_s2);
+  Eigen::Vector3d F = m.mass_kg * (a + Eigen::Vector3d(0.0, 0.0, m.gravity_m_s2));
+  F.z() = std::max(F.z(), 0.1 * m.mass_kg * m.gravity_m_s2);
   F.head<2>() = SaturateNorm(F.head<2>(), std::tan(p.max_tilt_rad) * F.z());
   const Eigen::Vector3d z_b = R.col(2);
 
   Command c;
   c.thrust_n = std::max(0.0, F.dot(z_b));
   const Eigen::Vector3d e_B = R.transpose() * z_b.cross(F.normalized());
-  const Eigen::Matrix3d J = p.inertia_kg_m2.asDiagonal();
+  const Eigen::Matrix3d J = m.inertia_kg_m2.asDiagonal();
   const double wn = p.attitude_frequency_rad_s;
   const Eigen::Vector3d alpha = wn * wn * e_B - 2.0 * p.attitude_damping * wn * w;
   const Eigen::Vector3d tau = J * alpha + w.cross(J * w);
   c.torque_n_m = Eigen::Vector3d(tau.x(), tau.y(), 0.0);
 
   c.rotor_thrust_n = allocation_inverse_ * Eigen::Vector3d(c.thrust_n, tau.x(), tau.y());
-  for (int i = 0; i < 3; ++i) {
-    const double rpm = std::sqrt(std::max(0.0, c.rotor_thrust_n[i]) / p.thrust_coeff_n_per_rpm2);
-    c.rpm[i] = std::clamp(rpm, p.min_rpm, p.max_rpm);
-  }
+  c.rpm = m.CalcRpmForThrusts(c.rotor_thrust_n);
   return c;
 }
 

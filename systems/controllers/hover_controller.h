@@ -31,6 +31,7 @@
 ///   u = M^-1 [T; tau_x; tau_y],  M = [1 1 1; y_0 y_1 y_2; -x_0 -x_1 -x_2]   (Eq. 5, rows 1-3)
 ///   rpm = clamp(sqrt(max(u, 0) / k_t), min_rpm, max_rpm)
 /// @endcode
+/// with m, g, J, M, k_t and the rpm limits those of the vehicle::VehicleModel it is given.
 /// The yaw row of Eq. 5 is dropped on purpose. Three rotors give three
 /// independent thrusts, and T, tau_x, tau_y use all three, so nothing is left
 /// for yaw: tau_z = k_y(-u0 + u1 + u2) follows from the other three (about
@@ -42,27 +43,17 @@
 /// coupling at the spin rate; the rotors' gyroscopic torque (which the plant
 /// has and this model not) is left to the feedback.
 
-#include <array>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "spinner/systems/framework/leaf_system.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::systems {
 
+/// The gains; the vehicle's m, g, J, hubs, k_t and rpm limits come from its
+/// vehicle::VehicleModel.
 struct HoverControllerParams {
-  // Vehicle (the paper's values by default; see configs/spinner.yaml).
-  double mass_kg = 1.15;
-  double gravity_m_s2 = 9.81;
-  Eigen::Vector3d inertia_kg_m2{5.59e-3, 5.77e-3, 6.05e-3};  ///< diag J
-  std::array<Eigen::Vector2d, 3> rotor_xy_m{Eigen::Vector2d(0.125, 0.0),
-                                            Eigen::Vector2d(-0.063, 0.108),
-                                            Eigen::Vector2d(-0.063, -0.108)};
-  double thrust_coeff_n_per_rpm2 = 1.41e-8;
-  double min_rpm = 0.0;
-  double max_rpm = 28000.0;
-  // Gains.
   double position_gain_1_s = 1.0;         ///< k_p
   double velocity_gain_1_s = 2.5;         ///< k_v
   double max_speed_m_s = 1.0;             ///< v_max (horizontal)
@@ -77,16 +68,18 @@ struct HoverControllerParams {
   double attitude_damping = 0.8;          ///< zeta
 };
 
-/// Throws std::invalid_argument naming the field unless every value is finite,
-/// mass, inertia, k_t, max_rpm, gains w_n and zeta, v_max, v_climb, max_tilt
-/// (< pi/2) and integral_band_m positive, the other gains and min_rpm >= 0, min_rpm < max_rpm, and
-/// the allocation matrix invertible.
+/// Throws std::invalid_argument "HoverControllerParams: <field> ..." unless every value is
+/// finite, w_n and zeta, v_max, v_climb, max_tilt (< pi/2) and integral_band_m positive and the
+/// other gains >= 0.
 void ValidateHoverControllerParams(const HoverControllerParams& params);
 
 class HoverController final : public LeafSystem {
  public:
-  explicit HoverController(const HoverControllerParams& params);
+  /// @throws std::invalid_argument as ValidateVehicleModel and ValidateHoverControllerParams.
+  explicit HoverController(const vehicle::VehicleModel& model,
+                           const HoverControllerParams& params = {});
 
+  const vehicle::VehicleModel& model() const { return model_; }
   const HoverControllerParams& params() const { return params_; }
   const InputPort& get_state_input_port() const { return get_input_port(0); }
   const InputPort& get_position_ref_input_port() const { return get_input_port(1); }
@@ -105,6 +98,7 @@ class HoverController final : public LeafSystem {
   void CalcRpm(const Context& context, Eigen::VectorXd* y) const;
   void DoCalcTimeDerivatives(const Context& context, ContinuousState* derivatives) const override;
 
+  vehicle::VehicleModel model_;
   HoverControllerParams params_;
   Eigen::Matrix3d allocation_inverse_;
 };

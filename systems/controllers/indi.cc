@@ -6,7 +6,6 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/LU>
 
 #include "spinner/systems/framework/state.h"
 
@@ -41,17 +40,6 @@ void Positive(double v, const char* field) {
   Check(std::isfinite(v) && v > 0.0, field, "finite and positive", v);
 }
 
-Eigen::Matrix3d AllocationMatrix(const IndiParams& p) {
-  Eigen::Matrix3d M;
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector2d& xy = p.rotor_xy_m[static_cast<size_t>(i)];
-    M(0, i) = 1.0;
-    M(1, i) = xy.y();
-    M(2, i) = -xy.x();
-  }
-  return M;
-}
-
 }  // namespace
 
 void ValidateIndiParams(const IndiParams& p) {
@@ -61,18 +49,6 @@ void ValidateIndiParams(const IndiParams& p) {
   Check(p.filter_cutoff_hz < 0.5 * p.update_rate_hz, "filter_cutoff_hz",
         "below the Nyquist frequency update_rate_hz / 2", p.filter_cutoff_hz);
   Positive(p.filter_damping, "filter_damping");
-  for (int i = 0; i < 3; ++i) Positive(p.inertia_kg_m2[i], "inertia_kg_m2");
-  for (const auto& xy : p.rotor_xy_m) Check(xy.allFinite(), "rotor_xy_m", "finite", xy.norm());
-  Positive(p.thrust_coeff_n_per_rpm2, "thrust_coeff_n_per_rpm2");
-  Check(std::isfinite(p.min_rpm) && p.min_rpm >= 0.0, "min_rpm", "finite and >= 0", p.min_rpm);
-  Positive(p.max_rpm, "max_rpm");
-  Check(p.min_rpm < p.max_rpm, "min_rpm", "below max_rpm", p.min_rpm);
-  const Eigen::Matrix3d M = AllocationMatrix(p);
-  const double det = M.determinant();
-  Check(std::abs(det) > 1e-6, "rotor_xy_m", "non-collinear (allocation det != 0)", det);
-  const Eigen::Vector3d c = M.inverse().col(0);
-  Check(c.minCoeff() > 0.0, "rotor_xy_m",
-        "around the centre of mass (M^-1 [1;0;0] > 0); smallest share", c.minCoeff());
 }
 
 LowPassCoefficients CalcTustinLowPass(double cutoff_hz, double damping, double rate_hz) {
@@ -96,22 +72,24 @@ double StepLowPass(const LowPassCoefficients& c, double x, double* s1, double* s
   return y;
 }
 
-Indi::Indi(const IndiParams& params) : params_(params) {
+Indi::Indi(const vehicle::VehicleModel& model, const IndiParams& params)
+    : model_(model), params_(params) {
+  vehicle::ValidateVehicleModel(model_);
   ValidateIndiParams(params_);
   filter_ = CalcTustinLowPass(params_.filter_cutoff_hz, params_.filter_damping,
                               params_.update_rate_hz);
-  allocation_ = AllocationMatrix(params_);
-  allocation_inverse_ = allocation_.inverse();
-  collective_direction_ = allocation_inverse_.col(0);
-  u_min_n_ = params_.thrust_coeff_n_per_rpm2 * params_.min_rpm * params_.min_rpm;
-  u_max_n_ = params_.thrust_coeff_n_per_rpm2 * params_.max_rpm * params_.max_rpm;
+  allocation_ = model_.CalcAllocationMatrix();
+  allocation_inverse_ = model_.CalcAllocationInverse();
+  collective_direction_ = model_.CalcCollectiveSplit();
+  u_min_n_ = model_.min_rotor_thrust_n();
+  u_max_n_ = model_.max_rotor_thrust_n();
 
   DeclareVectorInputPort("thrusts_ref", 3);
   DeclareVectorInputPort("wdot_ref", 3);
   DeclareVectorInputPort("gyro", 3);
   DeclareVectorInputPort("rpm_meas", 3);
   Eigen::VectorXd initial = Eigen::VectorXd::Zero(kStateSize);
-  initial.segment<3>(kRpm).setConstant(params_.min_rpm);
+  initial.segment<3>(kRpm).setConstant(model_.min_rpm);
   initial.segment<3>(kThrust).setConstant(u_min_n_);
   DeclareDiscreteState(initial);
   DeclareVectorOutputPort("rpm_cmd", 3, &Indi::CalcRpm, OutputDependence::kStateOnly);
@@ -157,7 +135,7 @@ void Indi::Update(const Context& context, DiscreteValues* next) const {
     return;  // hold rpm_cmd and the filters
   }
   const IndiParams& p = params_;
-  const Eigen::Vector3d u_m = p.thrust_coeff_n_per_rpm2 * rpm_meas.cwiseAbs2();
+  const Eigen::Vector3d u_m = model_.thrust_coeff_n_per_rpm2 * rpm_meas.cwiseAbs2();
   const Eigen::Vector2d tau_m = allocation_.bottomRows<2>() * u_m;
   const bool started = x[kStarted] != 0.0;
   Eigen::Vector2d wdot_f, tau_f;
@@ -176,15 +154,11 @@ void Indi::Update(const Context& context, DiscreteValues* next) const {
     xn[kPrevWf + a] = w_f;
     tau_f[a] = StepLowPass(filter_, tau_m[a], &ts[0], &ts[1]);
   }
-  const Eigen::Vector2d J = p.inertia_kg_m2.head<2>();
+  const Eigen::Vector2d J = model_.inertia_kg_m2.head<2>();
   const Eigen::Vector2d tau_d = tau_f + J.cwiseProduct(wdot_ref.head<2>() - wdot_f);  // Eq. 13
   const Allocation alloc = Allocate(thrusts_ref.sum(), tau_d);                      // Eq. 14
-  Eigen::Vector3d rpm;
-  for (int i = 0; i < 3; ++i) {
-    rpm[i] = std::clamp(std::sqrt(alloc.thrust_n[i] / p.thrust_coeff_n_per_rpm2), p.min_rpm,
-                        p.max_rpm);
-  }
-  if (!(rpm.allFinite() && xn.allFinite())) {  // overflow from absurd finite inputs
+  const Eigen::Vector3d rpm = model_.CalcRpmForThrusts(alloc.thrust_n);
+  if (!(alloc.thrust_n.allFinite() && xn.allFinite())) {  // overflow from absurd finite inputs
     xn = x;
     xn[kUpdates] += 1.0;
     xn[kRejected] += 1.0;

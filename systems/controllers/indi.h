@@ -71,12 +71,12 @@
 /// So the collective is kept whenever it is feasible at all, and the
 /// roll/pitch torque keeps its direction and loses only magnitude.
 
-#include <array>
 #include <cstdint>
 
 #include <Eigen/Core>
 
 #include "spinner/systems/framework/leaf_system.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::systems {
 
@@ -90,20 +90,11 @@ struct IndiParams {
   bool periodic = true;
   double filter_cutoff_hz = 30.0;  ///< H's natural frequency; below update_rate_hz / 2
   double filter_damping = 0.7;     ///< zeta
-  // Vehicle (the paper's values by default; see configs/spinner.yaml).
-  Eigen::Vector3d inertia_kg_m2{5.59e-3, 5.77e-3, 6.05e-3};  ///< diag J
-  std::array<Eigen::Vector2d, 3> rotor_xy_m{Eigen::Vector2d(0.125, 0.0),
-                                            Eigen::Vector2d(-0.063, 0.108),
-                                            Eigen::Vector2d(-0.063, -0.108)};
-  double thrust_coeff_n_per_rpm2 = 1.41e-8;  ///< k_t
-  double min_rpm = 0.0;
-  double max_rpm = 28000.0;
 };
 
 /// Throws std::invalid_argument "IndiParams: <field> must be ..., got <value>"
 /// unless every value is finite, update_rate_hz >= 200, 0 < filter_cutoff_hz <
-/// update_rate_hz / 2, filter_damping, inertia, k_t and max_rpm positive,
-/// 0 <= min_rpm < max_rpm, M invertible and the CoM inside the rotor triangle.
+/// update_rate_hz / 2 and filter_damping positive.
 void ValidateIndiParams(const IndiParams& params);
 
 /// Coefficients of the discrete filter H (see the file comment); a0 = 1.
@@ -117,9 +108,12 @@ double StepLowPass(const LowPassCoefficients& c, double x, double* s1, double* s
 
 class Indi final : public LeafSystem {
  public:
-  /// @throws std::invalid_argument as ValidateIndiParams.
-  explicit Indi(const IndiParams& params);
+  /// J, M, k_t and the rpm limits are `model`'s (which must have its centre of mass inside the
+  /// rotor triangle, c > 0: ValidateVehicleModel). @throws std::invalid_argument as
+  /// ValidateVehicleModel and ValidateIndiParams.
+  explicit Indi(const vehicle::VehicleModel& model, const IndiParams& params = {});
 
+  const vehicle::VehicleModel& model() const { return model_; }
   const IndiParams& params() const { return params_; }
   double period_s() const { return 1.0 / params_.update_rate_hz; }
   const LowPassCoefficients& filter() const { return filter_; }
@@ -159,6 +153,7 @@ class Indi final : public LeafSystem {
   void CalcRpm(const Context& context, Eigen::VectorXd* y) const;
   void CalcStatus(const Context& context, Eigen::VectorXd* y) const;
 
+  vehicle::VehicleModel model_;
   IndiParams params_;
   LowPassCoefficients filter_;
   Eigen::Matrix3d allocation_;

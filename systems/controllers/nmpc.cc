@@ -6,7 +6,6 @@
 #include <stdexcept>
 #include <string>
 
-#include <Eigen/LU>
 
 #include "spinner/optimization/least_squares_shooting.h"
 #include "spinner/systems/framework/state.h"
@@ -29,15 +28,6 @@ namespace {
   throw std::invalid_argument(os.str());
 }
 
-Eigen::Matrix3d AllocationMatrix(const NmpcModelParams& p) {
-  Eigen::Matrix3d m;
-  for (int i = 0; i < 3; ++i) {
-    const Eigen::Vector2d& r = p.rotor_xy_m[static_cast<size_t>(i)];
-    m.col(i) << 1.0, r.y(), -r.x();
-  }
-  return m;
-}
-
 // The plan kept in the Context: the NLP's last accepted (or shifted) solution.
 struct NmpcPlan {
   optimization::NlpResult solution;
@@ -46,44 +36,17 @@ struct NmpcPlan {
 
 }  // namespace
 
-Eigen::Vector3d NmpcModelParams::HoverThrusts() const {
-  return mass_kg * gravity_m_s2 *
-         AllocationMatrix(*this).partialPivLu().solve(Eigen::Vector3d::UnitX());
-}
-
-double NmpcModelParams::YawDampingForSpinRate(double spin_rate_rad_s) const {
+double CalcYawDampingForSpinRate(const vehicle::VehicleModel& model, double spin_rate_rad_s) {
   if (!(spin_rate_rad_s > 0.0) || !std::isfinite(spin_rate_rad_s))
-    Bad("NmpcModelParams", "spin rate", "must be finite and > 0", spin_rate_rad_s);
-  const Eigen::Vector3d u = HoverThrusts();
+    Bad("CalcYawDampingForSpinRate", "spin rate", "must be finite and > 0", spin_rate_rad_s);
+  const Eigen::Vector3d u = model.CalcHoverThrusts();
+  const Eigen::Matrix<double, 4, 3> m_t = model.CalcFullAllocationMatrix();
   double tau_z = 0.0;
-  for (int i = 0; i < 3; ++i) tau_z -= torque_coeff_m * spin[i] * u[i];
+  for (int i = 0; i < 3; ++i) tau_z += m_t(3, i) * u[i];
   return std::abs(tau_z) / spin_rate_rad_s;
 }
 
-void ValidateNmpcModelParams(const NmpcModelParams& p) {
-  const char* t = "NmpcModelParams";
-  auto positive = [&](const char* field, double v) {
-    if (!(v > 0.0) || !std::isfinite(v)) Bad(t, field, "must be finite and > 0", v);
-  };
-  positive("mass_kg", p.mass_kg);
-  positive("gravity_m_s2", p.gravity_m_s2);
-  for (int i = 0; i < 3; ++i) {
-    positive("inertia_kg_m2", p.inertia_kg_m2[i]);
-    if (!(p.drag_kg_s[i] >= 0.0) || !std::isfinite(p.drag_kg_s[i]))
-      Bad(t, "drag_kg_s", "must be finite and >= 0", p.drag_kg_s[i]);
-    if (std::abs(std::abs(p.spin[i]) - 1.0) > 0.0) Bad(t, "spin", "must be +1 or -1", p.spin[i]);
-    if (!p.rotor_xy_m[static_cast<size_t>(i)].allFinite())
-      Bad(t, "rotor_xy_m", "must be finite", p.rotor_xy_m[static_cast<size_t>(i)].norm());
-  }
-  positive("torque_coeff_m", p.torque_coeff_m);
-  if (!(p.yaw_damping_n_m_s >= 0.0) || !std::isfinite(p.yaw_damping_n_m_s))
-    Bad(t, "yaw_damping_n_m_s", "must be finite and >= 0", p.yaw_damping_n_m_s);
-  const double det = AllocationMatrix(p).determinant();
-  if (!(std::abs(det) > 1e-9)) Bad(t, "rotor_xy_m", "give a singular allocation (det)", det);
-}
-
 void ValidateNmpcParams(const NmpcParams& p) {
-  ValidateNmpcModelParams(p.model);
   const char* t = "NmpcParams";
   auto positive = [&](const char* field, double v) {
     if (!(v > 0.0) || !std::isfinite(v)) Bad(t, field, "must be finite and > 0", v);
@@ -107,29 +70,23 @@ void ValidateNmpcParams(const NmpcParams& p) {
   weights("q_thrust", p.q_thrust);
   if (!(p.terminal_weight_scale >= 0.0) || !std::isfinite(p.terminal_weight_scale))
     Bad(t, "terminal_weight_scale", "must be finite and >= 0", p.terminal_weight_scale);
-  positive("thrust_coeff_n_per_rpm2", p.thrust_coeff_n_per_rpm2);
-  if (!(p.min_rpm >= 0.0) || !std::isfinite(p.min_rpm))
-    Bad(t, "min_rpm", "must be finite and >= 0", p.min_rpm);
-  if (!(p.max_rpm > p.min_rpm) || !std::isfinite(p.max_rpm))
-    Bad(t, "max_rpm", "must be finite and > min_rpm", p.max_rpm);
+  if (!(p.yaw_damping_n_m_s >= 0.0) || !std::isfinite(p.yaw_damping_n_m_s))
+    Bad(t, "yaw_damping_n_m_s", "must be finite and >= 0", p.yaw_damping_n_m_s);
   if (!(p.max_solve_time_s >= 0.0) || !std::isfinite(p.max_solve_time_s))
     Bad(t, "max_solve_time_s", "must be finite and >= 0 (0: one period)", p.max_solve_time_s);
   if (p.max_iterations < 1) Bad(t, "max_iterations", "must be >= 1", p.max_iterations);
   positive("tolerance", p.tolerance);
-  const Eigen::Vector3d hover = p.model.HoverThrusts();
-  const double u_max = p.thrust_coeff_n_per_rpm2 * p.max_rpm * p.max_rpm;
-  if (!(hover.maxCoeff() < u_max))
-    Bad(t, "max_rpm", "is too low to hover (max rotor thrust, N)", u_max);
 }
 
 // A per-Context solver: copying makes a fresh one for the same controller (the solver's
 // internals are a cache, not state).
 struct Nmpc::Workspace {
-  explicit Workspace(const Nmpc* owner_in) : owner(owner_in), ocp(MakeOcp(owner_in->params_)) {}
+  explicit Workspace(const Nmpc* owner_in) : owner(owner_in), ocp(MakeOcp(*owner_in)) {}
   Workspace(const Workspace& other) : Workspace(other.owner) {}
   Workspace& operator=(const Workspace&) { return *this; }
 
-  static std::unique_ptr<Ocp> MakeOcp(const NmpcParams& p) {
+  static std::unique_ptr<Ocp> MakeOcp(const Nmpc& nmpc) {
+    const NmpcParams& p = nmpc.params_;
     optimization::MultipleShootingOptions o;
     o.num_stages = p.horizon_stages;
     o.dt = p.stage_dt_s;
@@ -149,15 +106,13 @@ struct Nmpc::Workspace {
     o.solver.integer_options["mumps_permuting_scaling"] = 0;
     o.solver.integer_options["mumps_scaling"] = 0;
     o.solver.check_start_point = false;
-    auto ocp = std::make_unique<Ocp>(NmpcModel(p.model), o);
+    auto ocp = std::make_unique<Ocp>(nmpc.model_, o);
     Eigen::Matrix<double, NmpcModel::NY, 1> w;
     w << p.q_position, p.q_tilt, p.q_velocity, p.q_tilt_rate, p.q_thrust;
     const Eigen::Matrix<double, NmpcModel::NYN, 1> w_n =
         p.terminal_weight_scale * w.head<NmpcModel::NYN>();
     ocp->SetWeights(w, w_n);
-    const double u_min = p.thrust_coeff_n_per_rpm2 * p.min_rpm * p.min_rpm;
-    const double u_max = p.thrust_coeff_n_per_rpm2 * p.max_rpm * p.max_rpm;
-    ocp->SetInputBounds(Eigen::Vector3d::Constant(u_min), Eigen::Vector3d::Constant(u_max));
+    ocp->SetInputBounds(Eigen::Vector3d::Constant(nmpc.u_min_), Eigen::Vector3d::Constant(nmpc.u_max_));
     return ocp;
   }
 
@@ -165,17 +120,19 @@ struct Nmpc::Workspace {
   std::unique_ptr<Ocp> ocp;
 };
 
-Nmpc::Nmpc(const NmpcParams& params) : params_((ValidateNmpcParams(params), params)),
-                                       model_(params.model) {
+Nmpc::Nmpc(const vehicle::VehicleModel& model, const NmpcParams& params)
+    : params_((vehicle::ValidateVehicleModel(model), ValidateNmpcParams(params), params)),
+      model_(model, params.yaw_damping_n_m_s) {
   time_limit_s_ = params_.max_solve_time_s > 0.0 ? params_.max_solve_time_s : period_s();
-  split_ = AllocationMatrix(params_.model).partialPivLu().solve(Eigen::Vector3d::UnitX());
-  u_min_ = params_.thrust_coeff_n_per_rpm2 * params_.min_rpm * params_.min_rpm;
-  u_max_ = params_.thrust_coeff_n_per_rpm2 * params_.max_rpm * params_.max_rpm;
+  split_ = model.CalcCollectiveSplit();
+  hover_thrusts_ = model.CalcHoverThrusts();
+  u_min_ = model.min_rotor_thrust_n();
+  u_max_ = model.max_rotor_thrust_n();
   DeclareVectorInputPort("state", NmpcModel::NX);
   DeclareAbstractInputPort<planning::ReferenceHorizon>("reference");
   DeclareVectorInputPort("disturbance", 3);
   Eigen::VectorXd initial = Eigen::VectorXd::Zero(6 + NmpcStats::kSize);
-  initial.head<3>() = params_.model.HoverThrusts().cwiseMax(u_min_).cwiseMin(u_max_);
+  initial.head<3>() = hover_thrusts_.cwiseMax(u_min_).cwiseMin(u_max_);
   outputs_ = DeclareDiscreteState(initial);
   plan_ = DeclareAbstractState(NmpcPlan{});
   workspace_ = DeclareScratch(Workspace(this));
@@ -232,7 +189,7 @@ void Nmpc::Update(const Context& context, State* state) const {
     out[6 + NmpcStats::kFailures] += 1.0;
     out[6 + NmpcStats::kStatus] = status;
     out[6 + NmpcStats::kIterations] = 0.0;
-    Eigen::Vector3d u = params_.model.HoverThrusts();
+    Eigen::Vector3d u = hover_thrusts_;
     if (plan.valid) {
       ocp.Shift(&plan.solution, shift_stages);
       u = plan.solution.x.segment<3>(NX);
@@ -286,11 +243,11 @@ void Nmpc::Update(const Context& context, State* state) const {
         out[6 + NmpcStats::kStatus] = static_cast<double>(result.nlp.status);
         out[6 + NmpcStats::kIterations] = result.nlp.iterations;
         u0 = plan.valid ? Eigen::Vector3d(plan.solution.x.segment<3>(NX))
-                        : Eigen::Vector3d(params_.model.HoverThrusts());
+                        : hover_thrusts_;
       }
     }
   }
-  if (!u0.allFinite()) u0 = params_.model.HoverThrusts();
+  if (!u0.allFinite()) u0 = hover_thrusts_;
   u0 = u0.cwiseMax(u_min_).cwiseMin(u_max_);
   out.head<3>() = u0;
   Eigen::Vector3d w = BodyState::AngularVelocity(x);

@@ -34,7 +34,8 @@
 /// backend never waits on the solver for longer than a period; a cold solve (the first one,
 /// which on a vehicle happens on the ground before take-off) gets kColdSolveTimeFactor times
 /// that. The outputs are always finite
-/// and within [u_min, u_max] = k_t [min_rpm^2, max_rpm^2].
+/// and within [u_min, u_max] = k_t [min_rpm^2, max_rpm^2]. The prediction model's m, g, J, D,
+/// allocation (Eq. 5), k_t and rpm limits are those of the vehicle::VehicleModel it is given.
 ///
 /// State in the Context: the outputs and statistics (discrete), the current plan (abstract:
 /// the NLP's primal and dual solution, so a copied Context continues identically). The Ipopt
@@ -56,8 +57,8 @@ namespace spinner::systems {
 
 class State;
 
+/// The settings and weights; the vehicle comes in as a vehicle::VehicleModel.
 struct NmpcParams {
-  NmpcModelParams model;
   double rate_hz = 100.0;       ///< solves per second
   /// The first solve's time (updates at start_offset_s + k / rate_hz): e.g. one sample after a
   /// state source that takes its first sample at t = 0, so that the NMPC never reads the
@@ -74,10 +75,9 @@ struct NmpcParams {
   Eigen::Vector3d q_tilt_rate{1.0, 1.0, 1.0};
   Eigen::Vector3d q_thrust{1.0, 1.0, 1.0};
   double terminal_weight_scale = 1.0;  ///< Q_N = scale Q (paper: 1)
-  // Thrust bounds from the motor limits.
-  double thrust_coeff_n_per_rpm2 = 1.41e-8;
-  double min_rpm = 0.0;
-  double max_rpm = 28000.0;
+  /// c_psi of nmpc_model.h, N m s: the plates' yaw damping the prediction assumes
+  /// (CalcYawDampingForSpinRate).
+  double yaw_damping_n_m_s = 0.0;
   // Solver.
   double max_solve_time_s = 0.0;  ///< CPU time limit per solve; 0: one period
   int max_iterations = 30;
@@ -102,16 +102,21 @@ class Nmpc final : public LeafSystem {
  public:
   static constexpr double kColdSolveTimeFactor = 20.0;
 
-  explicit Nmpc(const NmpcParams& params);
+  /// @throws std::invalid_argument as ValidateVehicleModel and ValidateNmpcParams.
+  Nmpc(const vehicle::VehicleModel& model, const NmpcParams& params);
   ~Nmpc() override;
 
   const NmpcParams& params() const { return params_; }
+  /// The prediction model (its vehicle(): the VehicleModel given).
   const NmpcModel& model() const { return model_; }
   double period_s() const { return 1.0 / params_.rate_hz; }
   double min_thrust_n() const { return u_min_; }
   double max_thrust_n() const { return u_max_; }
-  /// c = M^-1 (1, 0, 0).
+  /// c = M^-1 (1, 0, 0) (vehicle::VehicleModel::CalcCollectiveSplit).
   const Eigen::Vector3d& collective_split() const { return split_; }
+  /// The model's hover thrusts, the outputs before the first solve and the fallback without
+  /// a plan (vehicle::VehicleModel::CalcHoverThrusts).
+  const Eigen::Vector3d& hover_thrusts() const { return hover_thrusts_; }
 
   const InputPort& get_state_input_port() const { return get_input_port(0); }
   const InputPort& get_reference_input_port() const { return get_input_port(1); }
@@ -134,6 +139,7 @@ class Nmpc final : public LeafSystem {
   NmpcParams params_;
   NmpcModel model_;
   Eigen::Vector3d split_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hover_thrusts_ = Eigen::Vector3d::Zero();
   double u_min_ = 0, u_max_ = 0, time_limit_s_ = 0;
   int outputs_ = -1, plan_ = -1, workspace_ = -1;
 };

@@ -13,6 +13,7 @@
 ///   w_B'  = J^-1 (tau - w_B x J w_B - c_psi w_z e_z)                         (Eq. 4)
 ///   tau   = (sum y_i u_i, -sum x_i u_i, -k_y sum spin_i u_i)                  (Eq. 5, M_t)
 /// @endcode
+/// m, g, J, D and M_t are those of the vehicle::VehicleModel the model is built with.
 /// d is an acceleration the model does not explain (wind, thrust and drag mismatch), measured
 /// by DisturbanceObserver and held constant over the horizon (zero by default; set before
 /// each solve).
@@ -22,7 +23,7 @@
 /// model's spin would grow by ~9 rad/s per second of horizon, so that the predicted body
 /// frame, and with it the direction of every planned torque, would drift by radians over
 /// the 1 s horizon. c_psi comes from the spin rate one hover test measures
-/// (NmpcModelParams::FromSpinRate; the paper's 9.3 rad/s for 30 mm plates).
+/// (CalcYawDampingForSpinRate; the paper's 9.3 rad/s for 30 mm plates).
 ///
 /// Cost residuals, with parameters p_k = [p_ref (3); q_ref (4); v_ref (3); zdot_ref (3);
 /// u_ref (3)] (16) from the reference (planning/reference.h):
@@ -42,38 +43,19 @@
 /// the spinning vehicle does not track): |R (w x e_z) - zdot_ref| = |(w_x, w_y) - (w_x,ref,
 /// w_y,ref)| whenever the reference's yaw equals the vehicle's.
 
-#include <array>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "spinner/systems/controllers/attitude_error.h"
 #include "spinner/vehicle/body_state.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::systems {
 
-struct NmpcModelParams {
-  double mass_kg = 1.15;
-  double gravity_m_s2 = 9.81;
-  Eigen::Vector3d inertia_kg_m2{5.59e-3, 5.77e-3, 6.05e-3};  ///< diag J
-  Eigen::Vector3d drag_kg_s{0.48, 0.50, 0.65};               ///< diag D
-  std::array<Eigen::Vector2d, 3> rotor_xy_m{Eigen::Vector2d(0.125, 0.0),
-                                            Eigen::Vector2d(-0.063, 0.108),
-                                            Eigen::Vector2d(-0.063, -0.108)};
-  Eigen::Vector3d spin{1.0, -1.0, -1.0};  ///< rotor spin senses (tau_z = -k_y sum spin_i u_i)
-  double torque_coeff_m = 0.015;          ///< k_y
-  double yaw_damping_n_m_s = 0.0;         ///< c_psi
-
-  /// Thrusts (N) of a hover with zero roll/pitch torque: m g M^-1 (1, 0, 0).
-  Eigen::Vector3d HoverThrusts() const;
-  /// c_psi such that a hover spins steadily at `spin_rate_rad_s`:
-  /// c_psi = |tau_z(hover thrusts)| / spin_rate.
-  double YawDampingForSpinRate(double spin_rate_rad_s) const;
-};
-
-/// Throws std::invalid_argument "NmpcModelParams: <field> ..." unless everything is finite,
-/// mass, g, J, k_y positive, D and c_psi >= 0, spins +/-1, the allocation invertible.
-void ValidateNmpcModelParams(const NmpcModelParams& params);
+/// c_psi such that the model's hover (vehicle::VehicleModel::CalcHoverThrusts) spins steadily
+/// at `spin_rate_rad_s`: c_psi = |tau_z(hover thrusts)| / spin_rate. @throws
+/// std::invalid_argument unless the spin rate is finite and positive.
+double CalcYawDampingForSpinRate(const vehicle::VehicleModel& model, double spin_rate_rad_s);
 
 class NmpcModel {
  public:
@@ -84,8 +66,13 @@ class NmpcModel {
   template <class T, int N>
   using Vec = Eigen::Matrix<T, N, 1>;
 
-  explicit NmpcModel(const NmpcModelParams& params = {}) : params_(params) {}
-  const NmpcModelParams& params() const { return params_; }
+  /// `vehicle` as given (the NMPC validates it); c_psi = yaw_damping_n_m_s >= 0.
+  NmpcModel(const vehicle::VehicleModel& vehicle, double yaw_damping_n_m_s)
+      : vehicle_(vehicle),
+        allocation_(vehicle.CalcFullAllocationMatrix()),
+        yaw_damping_n_m_s_(yaw_damping_n_m_s) {}
+  const vehicle::VehicleModel& vehicle() const { return vehicle_; }
+  double yaw_damping_n_m_s() const { return yaw_damping_n_m_s_; }
   /// d of the file comment, m/s^2, W.
   const Eigen::Vector3d& disturbance() const { return disturbance_; }
   void set_disturbance(const Eigen::Vector3d& d) { disturbance_ = d; }
@@ -102,7 +89,7 @@ class NmpcModel {
     return r;
   }
 
-  /// Body torque of thrusts u (Eq. 5's rows 2-4).
+  /// Body torque of thrusts u (Eq. 5's rows 2-4, M_t of the vehicle model).
   template <class T>
   Vec<T, 3> Torque(const Vec<T, 3>& u) const {
     Vec<T, 3> tau;
@@ -110,10 +97,7 @@ class NmpcModel {
     tau[1] = T(0.0);
     tau[2] = T(0.0);
     for (int i = 0; i < 3; ++i) {
-      const auto& r = params_.rotor_xy_m[static_cast<size_t>(i)];
-      tau[0] += T(r.y()) * u[i];
-      tau[1] -= T(r.x()) * u[i];
-      tau[2] -= T(params_.torque_coeff_m * params_.spin[i]) * u[i];
+      for (int row = 0; row < 3; ++row) tau[row] += T(allocation_(row + 1, i)) * u[i];
     }
     return tau;
   }
@@ -121,10 +105,10 @@ class NmpcModel {
   /// dw_B/dt (Eq. 4 with the yaw damping).
   template <class T>
   Vec<T, 3> AngularAcceleration(const Vec<T, 3>& w, const Vec<T, 3>& u) const {
-    const Eigen::Vector3d& j = params_.inertia_kg_m2;
+    const Eigen::Vector3d& j = vehicle_.inertia_kg_m2;
     const Vec<T, 3> jw(static_cast<T>(j[0]) * w[0], static_cast<T>(j[1]) * w[1], static_cast<T>(j[2]) * w[2]);
     Vec<T, 3> net = Torque<T>(u) - w.cross(jw);
-    net[2] -= T(params_.yaw_damping_n_m_s) * w[2];
+    net[2] -= T(yaw_damping_n_m_s_) * w[2];
     return Vec<T, 3>(net[0] / T(j[0]), net[1] / T(j[1]), net[2] / T(j[2]));
   }
 
@@ -137,9 +121,9 @@ class NmpcModel {
     const Eigen::Matrix<T, 3, 3> r = Rotation<T>(q);
     const T thrust = u[0] + u[1] + u[2];
     const Vec<T, 3> v_b = r.transpose() * v;
-    const Eigen::Vector3d& d = params_.drag_kg_s;
+    const Eigen::Vector3d& d = vehicle_.drag_kg_s;
     const Vec<T, 3> drag_b(static_cast<T>(d[0]) * v_b[0], static_cast<T>(d[1]) * v_b[1], static_cast<T>(d[2]) * v_b[2]);
-    const T inv_m(1.0 / params_.mass_kg);
+    const T inv_m(1.0 / vehicle_.mass_kg);
     Vec<T, NX> xdot;
     S::Position(xdot) = v;
     Vec<T, 4> w4;
@@ -148,7 +132,7 @@ class NmpcModel {
     Vec<T, 3> a = (thrust * r.col(2) - r * drag_b) * inv_m;
     a[0] += T(disturbance_[0]);
     a[1] += T(disturbance_[1]);
-    a[2] += T(disturbance_[2] - params_.gravity_m_s2);
+    a[2] += T(disturbance_[2] - vehicle_.gravity_m_s2);
     S::Velocity(xdot) = a;
     S::AngularVelocity(xdot) = AngularAcceleration<T>(w, u);
     return xdot;
@@ -188,7 +172,9 @@ class NmpcModel {
   }
 
  private:
-  NmpcModelParams params_;
+  vehicle::VehicleModel vehicle_;
+  Eigen::Matrix<double, 4, 3> allocation_;  ///< M_t
+  double yaw_damping_n_m_s_ = 0.0;
   Eigen::Vector3d disturbance_ = Eigen::Vector3d::Zero();
 };
 

@@ -1,40 +1,12 @@
 #include "spinner/systems/planning/flatness.h"
 
 #include <cmath>
-#include <sstream>
-#include <stdexcept>
-#include <string>
 
 namespace spinner::systems::planning {
-namespace {
 
-[[noreturn]] void Invalid(const char* field, const std::string& why, const std::string& value) {
-  std::ostringstream os;
-  os << "FlatnessParams: " << field << " " << why << ", got " << value;
-  throw std::invalid_argument(os.str());
-}
-std::string Str(double x) {
-  std::ostringstream os;
-  os << x;
-  return os.str();
-}
-
-}  // namespace
-
-void ValidateFlatnessParams(const FlatnessParams& p) {
-  if (!(std::isfinite(p.mass_kg) && p.mass_kg > 0.0)) Invalid("mass_kg", "must be positive", Str(p.mass_kg));
-  if (!(std::isfinite(p.gravity_m_s2) && p.gravity_m_s2 >= 0.0))
-    Invalid("gravity_m_s2", "must be >= 0", Str(p.gravity_m_s2));
-  if (!p.drag_kg_s.allFinite() || (p.drag_kg_s.array() < 0.0).any()) {
-    std::ostringstream os;
-    os << "(" << p.drag_kg_s.x() << ", " << p.drag_kg_s.y() << ", " << p.drag_kg_s.z() << ")";
-    Invalid("drag_kg_s", "must be >= 0", os.str());
-  }
-}
-
-Eigen::Vector3d CalcYawAveragedDrag(const FlatnessParams& p) {
-  const double dxy = 0.5 * (p.drag_kg_s.x() + p.drag_kg_s.y());
-  return Eigen::Vector3d(dxy, dxy, p.drag_kg_s.z());
+Eigen::Vector3d CalcYawAveragedDrag(const vehicle::VehicleModel& model) {
+  const double dxy = 0.5 * (model.drag_kg_s.x() + model.drag_kg_s.y());
+  return Eigen::Vector3d(dxy, dxy, model.drag_kg_s.z());
 }
 
 Eigen::Quaterniond CalcTiltQuaternion(const Eigen::Vector3d& z_b) {
@@ -45,14 +17,15 @@ Eigen::Quaterniond CalcTiltQuaternion(const Eigen::Vector3d& z_b) {
   return Eigen::Quaterniond(w * inv, -z_b.y() * inv, z_b.x() * inv, 0.0);
 }
 
-ReferencePoint CalcReferencePoint(const FlatOutput& flat, const FlatnessParams& params, double t) {
+ReferencePoint CalcReferencePoint(const FlatOutput& flat, const vehicle::VehicleModel& model,
+                                  double t) {
   ReferencePoint ref;
   ref.time_s = t;
   ref.position = flat.position;
   ref.velocity = flat.velocity;
   ref.acceleration = flat.acceleration;
-  const Eigen::Vector3d d = CalcYawAveragedDrag(params);
-  const Eigen::Vector3d f = params.mass_kg * (flat.acceleration + params.gravity_m_s2 * Eigen::Vector3d::UnitZ()) +
+  const Eigen::Vector3d d = CalcYawAveragedDrag(model);
+  const Eigen::Vector3d f = model.mass_kg * (flat.acceleration + model.gravity_m_s2 * Eigen::Vector3d::UnitZ()) +
                             d.cwiseProduct(flat.velocity);
   const double thrust = f.norm();
   ref.collective_thrust_n = thrust;
@@ -60,7 +33,7 @@ ReferencePoint CalcReferencePoint(const FlatOutput& flat, const FlatnessParams& 
     return ref;                         // attitude identity, axis e_z, rates 0 (the defaults)
   }
   const Eigen::Vector3d z_b = f / thrust;
-  const Eigen::Vector3d fdot = params.mass_kg * flat.jerk + d.cwiseProduct(flat.acceleration);
+  const Eigen::Vector3d fdot = model.mass_kg * flat.jerk + d.cwiseProduct(flat.acceleration);
   const Eigen::Vector3d z_dot = (fdot - z_b * z_b.dot(fdot)) / thrust;
   ref.thrust_axis = z_b;
   ref.thrust_axis_rate = z_dot;

@@ -1,10 +1,10 @@
 #pragma once
 /// @file
 /// Differential flatness of the translational model: from a trajectory's flat outputs
-/// (position and its derivatives) to the full reference the NMPC tracks (issue 6, item 4).
+/// (position and its derivatives) to the full reference the NMPC tracks.
 ///
-/// The model is the paper's Eq. 2, m a = T z_b - R D R^T v + m g (g = -9.81 e_z, W), with
-/// the body drag D = diag(D_x, D_y, D_z). Because the vehicle spins about z_b (5-15 rad/s),
+/// The model is the paper's Eq. 2, m a = T z_b - R D R^T v + m g (g = -|g| e_z, W), with
+/// the body drag D = diag(D_x, D_y, D_z): m, |g| and D of the vehicle::VehicleModel given. Because the vehicle spins about z_b (5-15 rad/s),
 /// R = R_tilt R_z(psi(t)) with psi sweeping through 2 pi every fraction of a second, and
 /// over one spin period
 /// @code
@@ -42,28 +42,20 @@
 
 #include "spinner/systems/planning/reference.h"
 #include "spinner/systems/planning/trajectory.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::systems::planning {
-
-struct FlatnessParams {
-  double mass_kg = 1.15;
-  double gravity_m_s2 = 9.81;                       ///< |g|, along -z_W
-  Eigen::Vector3d drag_kg_s{0.48, 0.50, 0.65};      ///< diag D, body frame
-};
 
 /// |f| below which the reference is the free-fall one of the file comment, N.
 inline constexpr double kFreeFallThrustN = 1e-9;
 
-/// Throws std::invalid_argument "FlatnessParams: <field> must be ..., got <value>" unless
-/// mass_kg > 0, gravity_m_s2 >= 0 and drag_kg_s >= 0, all finite.
-void ValidateFlatnessParams(const FlatnessParams& params);
-
 /// diag((D_x + D_y) / 2, (D_x + D_y) / 2, D_z), as its diagonal.
-Eigen::Vector3d CalcYawAveragedDrag(const FlatnessParams& params);
+Eigen::Vector3d CalcYawAveragedDrag(const vehicle::VehicleModel& model);
 
 /// The reference at time t (stored in time_s) for the flat outputs `flat`. Does not
-/// validate `params` (call ValidateFlatnessParams once) and does not allocate.
-ReferencePoint CalcReferencePoint(const FlatOutput& flat, const FlatnessParams& params, double t);
+/// validate `model` (call vehicle::ValidateVehicleModel once) and does not allocate.
+ReferencePoint CalcReferencePoint(const FlatOutput& flat, const vehicle::VehicleModel& model,
+                                  double t);
 
 /// The yaw-free tilt quaternion taking e_z to the unit vector z_b (file comment).
 Eigen::Quaterniond CalcTiltQuaternion(const Eigen::Vector3d& z_b);

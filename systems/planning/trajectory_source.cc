@@ -9,8 +9,9 @@
 namespace spinner::systems::planning {
 
 TrajectorySource::TrajectorySource(std::shared_ptr<const Trajectory> trajectory,
+                                   const vehicle::VehicleModel& model,
                                    const TrajectorySourceParams& params)
-    : trajectory_(std::move(trajectory)), params_(params) {
+    : trajectory_(std::move(trajectory)), model_(model), params_(params) {
   if (trajectory_ == nullptr) throw std::invalid_argument("TrajectorySource: trajectory must not be null");
   if (params_.horizon_steps < 1) {
     std::ostringstream os;
@@ -22,12 +23,13 @@ TrajectorySource::TrajectorySource(std::shared_ptr<const Trajectory> trajectory,
     os << "TrajectorySource: horizon_dt_s must be positive, got " << params_.horizon_dt_s;
     throw std::invalid_argument(os.str());
   }
-  ValidateFlatnessParams(params_.flatness);
+  vehicle::ValidateVehicleModel(model_);
   DeclareVectorOutputPort("reference", 9, &TrajectorySource::CalcReference, OutputDependence::kStateOnly);
-  ReferenceHorizon model;
-  model.dt_s = params_.horizon_dt_s;
-  model.points.resize(static_cast<std::size_t>(params_.horizon_steps) + 1);
-  DeclareAbstractOutputPort("horizon", &TrajectorySource::CalcHorizon, model, OutputDependence::kStateOnly);
+  ReferenceHorizon model_value;
+  model_value.dt_s = params_.horizon_dt_s;
+  model_value.points.resize(static_cast<std::size_t>(params_.horizon_steps) + 1);
+  DeclareAbstractOutputPort("horizon", &TrajectorySource::CalcHorizon, model_value,
+                            OutputDependence::kStateOnly);
 }
 
 void TrajectorySource::CalcReference(const Context& context, Eigen::VectorXd* y) const {
@@ -45,7 +47,7 @@ void TrajectorySource::CalcHorizon(const Context& context, ReferenceHorizon* hor
   const double t0 = context.get_time();
   for (std::size_t k = 0; k < n; ++k) {
     const double t = t0 + static_cast<double>(k) * params_.horizon_dt_s;
-    horizon->points[k] = CalcReferencePoint(trajectory_->Eval(t), params_.flatness, t);
+    horizon->points[k] = CalcReferencePoint(trajectory_->Eval(t), model_, t);
   }
 }
 

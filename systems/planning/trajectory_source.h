@@ -1,7 +1,6 @@
 #pragma once
 /// @file
-/// TrajectorySource: the block that turns a Trajectory into what the controllers track
-/// (issue 6, item 4).
+/// TrajectorySource: the block that turns a Trajectory into what the controllers track.
 ///
 /// @code
 ///                      +------------------+
@@ -15,7 +14,7 @@
 /// @code
 ///   reference = [p; v; a] of trajectory.Eval(t)
 ///   horizon.dt_s = dt
-///   horizon.points[k] = CalcReferencePoint(trajectory.Eval(t_k), flatness, t_k),
+///   horizon.points[k] = CalcReferencePoint(trajectory.Eval(t_k), model, t_k),
 ///                       t_k = t + k dt (a product, not a running sum)
 /// @endcode
 /// so past either end of the trajectory the horizon holds its end point at rest (the hold
@@ -28,23 +27,25 @@
 #include "spinner/systems/planning/flatness.h"
 #include "spinner/systems/planning/reference.h"
 #include "spinner/systems/planning/trajectory.h"
+#include "spinner/vehicle/vehicle_model.h"
 
 namespace spinner::systems::planning {
 
 struct TrajectorySourceParams {
-  FlatnessParams flatness;
   int horizon_steps = 20;      ///< N: the horizon has N + 1 points
   double horizon_dt_s = 0.05;  ///< dt between points
 };
 
 class TrajectorySource final : public LeafSystem {
  public:
-  /// @throws std::invalid_argument "TrajectorySource: <what> ..." if trajectory is null,
-  /// horizon_steps < 1 or horizon_dt_s is not positive and finite; as ValidateFlatnessParams
-  /// for params.flatness.
-  TrajectorySource(std::shared_ptr<const Trajectory> trajectory, const TrajectorySourceParams& params = {});
+  /// The flatness map uses `model`'s m, g and D. @throws std::invalid_argument
+  /// "TrajectorySource: <what> ..." if trajectory is null, horizon_steps < 1 or horizon_dt_s is
+  /// not positive and finite; as vehicle::ValidateVehicleModel for `model`.
+  TrajectorySource(std::shared_ptr<const Trajectory> trajectory, const vehicle::VehicleModel& model,
+                   const TrajectorySourceParams& params = {});
 
   const Trajectory& trajectory() const { return *trajectory_; }
+  const vehicle::VehicleModel& model() const { return model_; }
   const TrajectorySourceParams& params() const { return params_; }
   int horizon_steps() const { return params_.horizon_steps; }
   double horizon_dt_s() const { return params_.horizon_dt_s; }
@@ -57,6 +58,7 @@ class TrajectorySource final : public LeafSystem {
   void CalcHorizon(const Context& context, ReferenceHorizon* horizon) const;
 
   std::shared_ptr<const Trajectory> trajectory_;
+  vehicle::VehicleModel model_;
   TrajectorySourceParams params_;
 };
 

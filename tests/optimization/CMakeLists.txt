@@ -1,6 +1,6 @@
 # tests/optimization
 spinner_test(NAME optimization_test SOURCES nlp_test.cc multiple_shooting_test.cc
-  least_squares_shooting_test.cc DEPS spinner_optimization spinner_systems_controllers)
+  least_squares_shooting_test.cc DEPS spinner_optimization spinner_systems_controllers spinner_vehicle)
 # MINCO and its time allocation (issue 6, item 4); the allocation-free check is its own binary
 # because it interposes malloc.
 spinner_test(NAME minco_test SOURCES minco_test.cc time_allocation_test.cc DEPS spinner_optimization)

@@ -13,6 +13,7 @@
 #include "spinner/optimization/multiple_shooting.h"
 #include "spinner/systems/controllers/nmpc_model.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/paper_vehicle_model.h"
 
 namespace spinner::optimization {
 namespace {
@@ -244,15 +245,15 @@ RandomNmpcPoint SetUpRandomNmpcProblem(NmpcOcp* ocp, std::mt19937* gen) {
   return out;
 }
 
-systems::NmpcModelParams ModelParams() {
-  systems::NmpcModelParams m;
-  m.yaw_damping_n_m_s = m.YawDampingForSpinRate(9.3);
-  return m;
+// The NMPC's model of the paper's vehicle, damped to spin at 9.3 rad/s in hover.
+NmpcModel TestModel() {
+  const vehicle::VehicleModel v = ::spinner::testing::PaperVehicleModel();
+  return NmpcModel(v, systems::CalcYawDampingForSpinRate(v, 9.3));
 }
 
 TEST(LeastSquaresShootingTest, NmpcGradientMatchesCentralDifferences) {
   std::mt19937 gen(11);
-  NmpcOcp ocp(NmpcModel(ModelParams()), Options(1, 3));
+  NmpcOcp ocp(TestModel(), Options(1, 3));
   const RandomNmpcPoint pt = SetUpRandomNmpcProblem(&ocp, &gen);
   const NlpProblem& problem = ocp.problem();
   const Eigen::VectorXd g = Gradient(problem, pt.z);
@@ -269,7 +270,7 @@ TEST(LeastSquaresShootingTest, NmpcGradientMatchesCentralDifferences) {
 
 TEST(LeastSquaresShootingTest, NmpcGaussNewtonHessianIsJtWJOfTheResidualDifferences) {
   std::mt19937 gen(12);
-  NmpcOcp ocp(NmpcModel(ModelParams()), Options(1, 3));
+  NmpcOcp ocp(TestModel(), Options(1, 3));
   const RandomNmpcPoint pt = SetUpRandomNmpcProblem(&ocp, &gen);
   const NlpProblem& problem = ocp.problem();
   const double s = 0.7;
@@ -336,7 +337,7 @@ TEST(LeastSquaresShootingTest, NmpcExactHessianMatchesDifferencesOfTheLagrangian
   std::mt19937 gen(13);
   MultipleShootingOptions o = Options(1, 3);
   o.hessian = HessianApproximation::kExact;
-  NmpcOcp ocp(NmpcModel(ModelParams()), o);
+  NmpcOcp ocp(TestModel(), o);
   const RandomNmpcPoint pt = SetUpRandomNmpcProblem(&ocp, &gen);
   const NlpProblem& problem = ocp.problem();
   const double s = 0.7;

@@ -397,10 +397,23 @@ TEST(SpinnerParamsTest, DefaultsAreThePapersValues) {
   EXPECT_EQ(p.thrust_coeff_n_per_rpm2, 1.41e-8);
   EXPECT_EQ(p.torque_coeff_m, 0.015);
   EXPECT_EQ(p.plate.length_m, 0.077);
-  const Eigen::Matrix<double, 4, 3> M = p.CalcFullAllocationMatrix();
+  const vehicle::VehicleModel model = MakeVehicleModel(p);
   Eigen::Matrix<double, 4, 3> paper;
   paper << 1, 1, 1, 0, 0.108, -0.108, -0.125, 0.063, 0.063, -0.015, 0.015, 0.015;
-  EXPECT_LT((M - paper).norm(), 1e-15);
+  EXPECT_LT((model.CalcFullAllocationMatrix() - paper).norm(), 1e-15);
+  // The controllers' model is the plant's nominal one, field by field.
+  EXPECT_EQ(model.mass_kg, p.mass_kg);
+  EXPECT_EQ(model.gravity_m_s2, p.gravity_m_s2);
+  EXPECT_EQ(model.inertia_kg_m2, p.inertia_kg_m2);
+  EXPECT_EQ(model.drag_kg_s, p.drag_kg_s);
+  for (size_t i = 0; i < 3; ++i) EXPECT_EQ(model.rotor_xy_m[i], p.rotor_xy_m[i]);
+  EXPECT_EQ(model.spin, p.spin);
+  EXPECT_EQ(model.thrust_coeff_n_per_rpm2, p.thrust_coeff_n_per_rpm2);
+  EXPECT_EQ(model.torque_coeff_m, p.torque_coeff_m);
+  EXPECT_EQ(model.min_rpm, p.min_rpm);
+  EXPECT_EQ(model.max_rpm, p.max_rpm);
+  EXPECT_EQ(model.motor_time_constant_s, p.motor_time_constant_s);
+  EXPECT_NO_THROW(vehicle::ValidateVehicleModel(model));
 }
 
 TEST(SpinnerParamsTest, UnknownKeyIsRejectedNamingIt) {

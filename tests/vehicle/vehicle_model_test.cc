@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/paper_vehicle_model.h"
 
 namespace spinner::vehicle {
 namespace {
@@ -20,26 +21,10 @@ namespace {
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
-// The paper's vehicle (Table II, Eq. 5), written out here so that the test does not depend
-// on the loader it is compared with elsewhere.
-VehicleModel PaperModel() {
-  VehicleModel m;
-  m.mass_kg = 1.15;
-  m.gravity_m_s2 = 9.81;
-  m.inertia_kg_m2 = Vector3d(5.59e-3, 5.77e-3, 6.05e-3);
-  m.drag_kg_s = Vector3d(0.48, 0.50, 0.65);
-  m.rotor_xy_m = {Vector2d(0.125, 0.0), Vector2d(-0.063, 0.108), Vector2d(-0.063, -0.108)};
-  m.spin = Vector3d(1.0, -1.0, -1.0);
-  m.thrust_coeff_n_per_rpm2 = 1.41e-8;
-  m.torque_coeff_m = 0.015;
-  m.min_rpm = 0.0;
-  m.max_rpm = 28000.0;
-  m.motor_time_constant_s = 0.03;
-  return m;
-}
+using ::spinner::testing::PaperVehicleModel;
 
 TEST(VehicleModelTest, Eq5IsTheSumOfTheRotorsForcesAndMoments) {
-  const VehicleModel m = PaperModel();
+  const VehicleModel m = PaperVehicleModel();
   const Eigen::Matrix<double, 4, 3> M_t = m.CalcFullAllocationMatrix();
   std::mt19937 gen(3);
   std::uniform_real_distribution<double> thrust(0.0, 8.0);
@@ -64,7 +49,7 @@ TEST(VehicleModelTest, Eq5IsTheSumOfTheRotorsForcesAndMoments) {
 }
 
 TEST(VehicleModelTest, TheCollectiveSplitAndTheHoverThrustsHaveTheirClosedForms) {
-  const VehicleModel m = PaperModel();
+  const VehicleModel m = PaperVehicleModel();
   // Rotors 1 and 2 mirror each other about x_B, so c_1 = c_2, and the pitch moment
   // x_0 c_0 + 2 x_1 c_1 = 0 with c_0 + 2 c_1 = 1 gives c_0 = -x_1 / (x_0 - x_1).
   const double x0 = 0.125, x1 = -0.063;
@@ -80,7 +65,7 @@ TEST(VehicleModelTest, TheCollectiveSplitAndTheHoverThrustsHaveTheirClosedForms)
 }
 
 TEST(VehicleModelTest, RpmForThrustsInvertsTheStaticModelWithinTheLimits) {
-  VehicleModel m = PaperModel();
+  VehicleModel m = PaperVehicleModel();
   m.min_rpm = 1000.0;
   const double k_t = m.thrust_coeff_n_per_rpm2;
   const Vector3d rpm = m.CalcRpmForThrusts(Vector3d(k_t * 15000.0 * 15000.0, -1.0, 1e9));
@@ -93,7 +78,7 @@ TEST(VehicleModelTest, RpmForThrustsInvertsTheStaticModelWithinTheLimits) {
 }
 
 TEST(VehicleModelTest, ValidationNamesTheField) {
-  EXPECT_NO_THROW(ValidateVehicleModel(PaperModel()));
+  EXPECT_NO_THROW(ValidateVehicleModel(PaperVehicleModel()));
   EXPECT_MESSAGE(ValidateVehicleModel(VehicleModel{}), "VehicleModel: mass_kg must be finite and positive, got 0");
   using Edit = std::function<void(VehicleModel*)>;
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -114,14 +99,14 @@ TEST(VehicleModelTest, ValidationNamesTheField) {
       {[](VehicleModel* m) { m->max_rpm = 5000.0; }, "max_rpm must be above the hover speed"},
   };
   for (const auto& [edit, expected] : cases) {
-    VehicleModel m = PaperModel();
+    VehicleModel m = PaperVehicleModel();
     edit(&m);
     EXPECT_MESSAGE(ValidateVehicleModel(m), "VehicleModel: ", expected.c_str());
   }
 }
 
 TEST(VehicleModelTest, ModelErrorsScaleAndMoveTheCentreOfMass) {
-  const VehicleModel nominal = PaperModel();
+  const VehicleModel nominal = PaperVehicleModel();
   EXPECT_EQ(ApplyModelError(nominal, {}).CalcFullAllocationMatrix(), nominal.CalcFullAllocationMatrix());
   VehicleModelError e;
   e.mass = 1.1;
@@ -151,7 +136,7 @@ TEST(VehicleModelTest, ModelErrorsScaleAndMoveTheCentreOfMass) {
 }
 
 TEST(VehicleModelTest, ModelErrorsOutsideTheirPhysicalRangesAreNamed) {
-  const VehicleModel nominal = PaperModel();
+  const VehicleModel nominal = PaperVehicleModel();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   using Edit = std::function<void(VehicleModelError*)>;
   const std::vector<std::pair<Edit, std::string>> cases = {

@@ -33,7 +33,7 @@ struct Flight {
 Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool use_indi,
            double duration_s, double t_eval_from, bool use_observer = true) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  FlightStackParams params = FlightStackParamsFor(vehicle, 9.3);
+  FlightStackParams params = FlightStackParamsFor(physics::MakeVehicleModel(vehicle), 9.3);
   params.use_indi = use_indi;
   params.use_disturbance_observer = use_observer;
   // No timing in tests: a loaded machine must not turn a slow solve into a fallback.

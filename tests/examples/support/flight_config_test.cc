@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tests/test_utilities/expect_message.h"
 
@@ -24,9 +26,16 @@ TEST(FlightConfigTest, DefaultsAreThePapersAndTheVehiclesFieldsAreFilledIn) {
   EXPECT_DOUBLE_EQ(p.nmpc.stage_dt_s, 0.05);
   EXPECT_EQ(p.nmpc.q_position, Eigen::Vector3d(100, 100, 800));  // Table III
   EXPECT_EQ(p.nmpc.q_tilt, Eigen::Vector2d(60, 60));
-  EXPECT_DOUBLE_EQ(p.nmpc.model.mass_kg, vehicle.mass_kg);
-  EXPECT_DOUBLE_EQ(p.nmpc.thrust_coeff_n_per_rpm2, vehicle.thrust_coeff_n_per_rpm2);
-  EXPECT_GT(p.nmpc.model.yaw_damping_n_m_s, 0.0);
+  // The flight stack's model is the plant's nominal one (controller.model_error all 1).
+  const vehicle::VehicleModel nominal = physics::MakeVehicleModel(vehicle);
+  EXPECT_EQ(p.model.mass_kg, nominal.mass_kg);
+  EXPECT_EQ(p.model.inertia_kg_m2, nominal.inertia_kg_m2);
+  EXPECT_EQ(p.model.drag_kg_s, nominal.drag_kg_s);
+  EXPECT_EQ(p.model.CalcFullAllocationMatrix(), nominal.CalcFullAllocationMatrix());
+  EXPECT_EQ(p.model.thrust_coeff_n_per_rpm2, nominal.thrust_coeff_n_per_rpm2);
+  EXPECT_EQ(p.model.motor_time_constant_s, nominal.motor_time_constant_s);
+  EXPECT_EQ(p.model.max_rpm, nominal.max_rpm);
+  EXPECT_GT(p.nmpc.yaw_damping_n_m_s, 0.0);
   EXPECT_TRUE(p.use_indi);
   EXPECT_TRUE(p.use_disturbance_observer);
   // The NMPC's first solve is one state sample after t = 0; the observer runs at that rate.
@@ -55,6 +64,65 @@ TEST(FlightConfigTest, RejectedValuesNameTheirKeys) {
   c.Set("sensors.state.sigma_position_m", "-1");
   EXPECT_NE(MessageOf([&] { LoadStateSensorParams(c); }).find("sensors.state.sigma_position_m"),
             std::string::npos);
+}
+
+TEST(FlightConfigTest, TheControllersModelCanDifferFromThePlantByKnownAmounts) {
+  const physics::SpinnerParams plant = physics::DefaultSpinnerParams();
+  study::Config c = Defaults();
+  c.Set("controller.model.mass_kg", "1.0");
+  c.Set("controller.model_error.mass", "1.1");
+  c.Set("controller.model_error.inertia", "0.8");
+  c.Set("controller.model_error.drag", "1.5");
+  c.Set("controller.model_error.thrust_coeff", "0.9");
+  c.Set("controller.model_error.torque_coeff", "1.2");
+  c.Set("controller.model_error.motor_time_constant", "2");
+  c.Set("controller.model_error.com_offset_m", "[0.01, -0.005, 0.02]");
+  const vehicle::VehicleModel m = LoadControllerModel(c, plant);
+  EXPECT_DOUBLE_EQ(m.mass_kg, 1.1);  // the absolute mass, then its scale
+  EXPECT_EQ(m.inertia_kg_m2, 0.8 * plant.inertia_kg_m2);
+  EXPECT_EQ(m.drag_kg_s, 1.5 * plant.drag_kg_s);
+  EXPECT_DOUBLE_EQ(m.thrust_coeff_n_per_rpm2, 0.9 * plant.thrust_coeff_n_per_rpm2);
+  EXPECT_DOUBLE_EQ(m.torque_coeff_m, 1.2 * plant.torque_coeff_m);
+  EXPECT_DOUBLE_EQ(m.motor_time_constant_s, 2.0 * plant.motor_time_constant_s);
+  EXPECT_EQ(m.rotor_xy_m[0], plant.rotor_xy_m[0] - Eigen::Vector2d(0.01, -0.005));
+  // The flight stack flies on it, and its NMPC damps the yaw for the model's hover.
+  const diagrams::FlightStackParams p = LoadFlightStackParams(c, plant);
+  EXPECT_EQ(p.model.mass_kg, m.mass_kg);
+  EXPECT_EQ(p.nmpc.yaw_damping_n_m_s, systems::CalcYawDampingForSpinRate(m, 9.3));
+}
+
+TEST(FlightConfigTest, ModelKeysOutsideTheirRangesAreNamed) {
+  const physics::SpinnerParams plant = physics::DefaultSpinnerParams();
+  const std::vector<std::vector<std::pair<std::string, std::string>>> sets = {
+      {{"controller.model.mass_kg", "-1"}},
+      {{"controller.model_error.mass", "0.4"}},
+      {{"controller.model_error.inertia", "2.5"}},
+      {{"controller.model_error.drag", "0"}},
+      {{"controller.model_error.thrust_coeff", "-1"}},
+      {{"controller.model_error.torque_coeff", "3"}},
+      {{"controller.model_error.motor_time_constant", "0.1"}},
+      {{"controller.model_error.com_offset_m", "[0.01, 0.02]"}},
+      {{"controller.model_error.com_offset_m", "[0.0, 0.0, 0.5]"}},   // beyond the hubs
+      {{"controller.model_error.com_offset_m", "[0.0, 0.1, 0.0]"}},   // outside the rotors
+      {{"controller.model_error.mass", "2"}, {"controller.model_error.thrust_coeff", "0.5"}},
+      {{"controller.model.mass_kg", "5"}},                                // cannot hover
+      {{"controller.model_error.thrust_coeff", "0.5"}, {"controller.model.mass_kg", "2.5"}},
+  };
+  const std::vector<std::string> keys = {
+      "controller.model.mass_kg", "controller.model_error.mass", "controller.model_error.inertia",
+      "controller.model_error.drag", "controller.model_error.thrust_coeff",
+      "controller.model_error.torque_coeff", "controller.model_error.motor_time_constant",
+      "controller.model_error.com_offset_m", "controller.model_error.com_offset_m",
+      "controller.model_error.com_offset_m", "controller.model_error.mass",
+      "controller.model.mass_kg", "controller.model.mass_kg"};
+  for (size_t i = 0; i < sets.size(); ++i) {
+    study::Config c = Defaults();
+    for (const auto& [key, value] : sets[i]) c.Set(key, value);
+    const std::string e = MessageOf([&] { LoadFlightStackParams(c, plant); });
+    EXPECT_NE(e.find("invalid value for config key '" + keys[i] + "'"), std::string::npos)
+        << i << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;  // one line
+  }
 }
 
 }  // namespace

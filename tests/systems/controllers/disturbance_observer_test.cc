@@ -10,12 +10,14 @@
 #include "spinner/systems/framework/state.h"
 #include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/paper_vehicle_model.h"
 
 namespace spinner::systems {
 namespace {
 
 using Eigen::Vector3d;
 using ::spinner::testing::MessageOf;
+using ::spinner::testing::PaperVehicleModel;
 
 Eigen::VectorXd State(const Eigen::Quaterniond& q, const Vector3d& v) {
   vehicle::BodyState s;
@@ -25,7 +27,7 @@ Eigen::VectorXd State(const Eigen::Quaterniond& q, const Vector3d& v) {
 }
 
 // The accelerometer of a vehicle that obeys Eq. 2 plus an extra acceleration `extra` (W).
-Vector3d SpecificForce(const DisturbanceObserverParams& p, const Eigen::Quaterniond& q,
+Vector3d SpecificForce(const vehicle::VehicleModel& p, const Eigen::Quaterniond& q,
                        const Vector3d& v, const Vector3d& rpm, const Vector3d& extra) {
   const Eigen::Matrix3d r = q.toRotationMatrix();
   const double thrust = p.thrust_coeff_n_per_rpm2 * rpm.squaredNorm();
@@ -41,22 +43,23 @@ void Step(const DisturbanceObserver& o, Context* c) {
 }
 
 TEST(DisturbanceObserverTest, ModelledMotionHasNoDisturbance) {
-  const DisturbanceObserverParams p;
-  const DisturbanceObserver o(p);
+  const vehicle::VehicleModel m = PaperVehicleModel();
+  const DisturbanceObserver o(m);
   const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Vector3d(1, 2, 0.5).normalized()));
   const Vector3d v(1.5, -0.7, 0.2), rpm(15000, 16500, 17000);
-  const Vector3d d = o.CalcRawDisturbance(State(q, v), SpecificForce(p, q, v, rpm, Vector3d::Zero()), rpm);
+  const Vector3d d = o.CalcRawDisturbance(State(q, v), SpecificForce(m, q, v, rpm, Vector3d::Zero()), rpm);
   EXPECT_LT(d.norm(), 1e-12);
 }
 
 TEST(DisturbanceObserverTest, AConstantPushIsFoundWithTheFiltersTimeConstant) {
+  const vehicle::VehicleModel m = PaperVehicleModel();
   DisturbanceObserverParams p;
-  const DisturbanceObserver o(p);
+  const DisturbanceObserver o(m, p);
   auto context = o.CreateDefaultContext();
   const Eigen::Quaterniond q(Eigen::AngleAxisd(0.2, Vector3d::UnitY()));
   const Vector3d v(0.4, 0.1, 0.0), rpm(16000, 16200, 16300), push(1.2, -0.4, 0.3);
   o.get_state_input_port().FixValue(context.get(), State(q, v));
-  o.get_specific_force_input_port().FixValue(context.get(), SpecificForce(p, q, v, rpm, push));
+  o.get_specific_force_input_port().FixValue(context.get(), SpecificForce(m, q, v, rpm, push));
   o.get_rpm_meas_input_port().FixValue(context.get(), rpm);
   const int n = 200;  // 1 s at 200 Hz
   for (int k = 0; k < n; ++k) Step(o, context.get());
@@ -69,15 +72,16 @@ TEST(DisturbanceObserverTest, AConstantPushIsFoundWithTheFiltersTimeConstant) {
 }
 
 TEST(DisturbanceObserverTest, NonFiniteInputIsHeldAndCountedAndTheLimitHolds) {
+  const vehicle::VehicleModel m = PaperVehicleModel();
   DisturbanceObserverParams p;
   p.max_accel_m_s2 = 2.0;
-  const DisturbanceObserver o(p);
+  const DisturbanceObserver o(m, p);
   auto context = o.CreateDefaultContext();
   const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   const Vector3d rpm(16000, 16000, 16000);
   o.get_state_input_port().FixValue(context.get(), State(q, Vector3d::Zero()));
   o.get_specific_force_input_port().FixValue(context.get(),
-                                             SpecificForce(p, q, Vector3d::Zero(), rpm, Vector3d(50, 0, 0)));
+                                             SpecificForce(m, q, Vector3d::Zero(), rpm, Vector3d(50, 0, 0)));
   o.get_rpm_meas_input_port().FixValue(context.get(), rpm);
   for (int k = 0; k < 3000; ++k) Step(o, context.get());
   EXPECT_NEAR(o.get_disturbance_output_port().Eval(*context).norm(), 2.0, 1e-12);
@@ -91,15 +95,17 @@ TEST(DisturbanceObserverTest, NonFiniteInputIsHeldAndCountedAndTheLimitHolds) {
 }
 
 TEST(DisturbanceObserverTest, BadParamsAreNamed) {
+  const vehicle::VehicleModel m = PaperVehicleModel();
   DisturbanceObserverParams p;
   p.cutoff_hz = 150.0;
-  EXPECT_NE(MessageOf([&] { DisturbanceObserver o(p); }).find("cutoff_hz"), std::string::npos);
-  p = DisturbanceObserverParams();
-  p.mass_kg = -1;
-  EXPECT_NE(MessageOf([&] { DisturbanceObserver o(p); }).find("mass_kg"), std::string::npos);
-  p = DisturbanceObserverParams();
-  p.drag_kg_s.x() = NAN;
-  EXPECT_NE(MessageOf([&] { DisturbanceObserver o(p); }).find("drag_kg_s"), std::string::npos);
+  EXPECT_NE(MessageOf([&] { DisturbanceObserver o(m, p); }).find("DisturbanceObserverParams: cutoff_hz"),
+            std::string::npos);
+  vehicle::VehicleModel bad = m;
+  bad.mass_kg = -1;
+  EXPECT_NE(MessageOf([&] { DisturbanceObserver o(bad); }).find("VehicleModel: mass_kg"), std::string::npos);
+  bad = m;
+  bad.drag_kg_s.x() = NAN;
+  EXPECT_NE(MessageOf([&] { DisturbanceObserver o(bad); }).find("VehicleModel: drag_kg_s"), std::string::npos);
 }
 
 }  // namespace

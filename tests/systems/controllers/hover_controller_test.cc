@@ -27,18 +27,6 @@ using Eigen::VectorXd;
 
 using ::spinner::testing::MessageOf;
 
-HoverControllerParams FromVehicle(const physics::SpinnerParams& v) {
-  HoverControllerParams p;
-  p.mass_kg = v.mass_kg;
-  p.gravity_m_s2 = v.gravity_m_s2;
-  p.inertia_kg_m2 = v.inertia_kg_m2;
-  p.rotor_xy_m = v.rotor_xy_m;
-  p.thrust_coeff_n_per_rpm2 = v.thrust_coeff_n_per_rpm2;
-  p.min_rpm = v.min_rpm;
-  p.max_rpm = v.max_rpm;
-  return p;
-}
-
 VectorXd State(const Vector3d& p, const Quaterniond& q, const Vector3d& v, const Vector3d& w) {
   vehicle::BodyState s;
   s.p_W = p;
@@ -50,7 +38,7 @@ VectorXd State(const Vector3d& p, const Quaterniond& q, const Vector3d& v, const
 
 TEST(HoverControllerTest, AtTheSetPointItCommandsTheHoverSpeedsOfEq5) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  const HoverController controller(FromVehicle(vehicle));
+  const HoverController controller(physics::MakeVehicleModel(vehicle));
   auto context = controller.CreateDefaultContext();
   controller.get_state_input_port().FixValue(
       context.get(), State(Vector3d(0, 0, 1), Quaterniond::Identity(), Vector3d::Zero(),
@@ -65,7 +53,7 @@ TEST(HoverControllerTest, AtTheSetPointItCommandsTheHoverSpeedsOfEq5) {
 
 TEST(HoverControllerTest, AllocationDropsTheYawRowAndTiltsTowardsTheError) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  const HoverController controller(FromVehicle(vehicle));
+  const HoverController controller(physics::MakeVehicleModel(vehicle));
   auto context = controller.CreateDefaultContext();
   // The set point is ahead (+x) of a yawed vehicle: it must tilt its thrust towards +x_W.
   const Quaterniond q(Eigen::AngleAxisd(0.7, Vector3d::UnitZ()));
@@ -77,14 +65,21 @@ TEST(HoverControllerTest, AllocationDropsTheYawRowAndTiltsTowardsTheError) {
   const Vector3d alpha_W = q * vehicle.inertia_kg_m2.cwiseInverse().cwiseProduct(c.torque_n_m);
   EXPECT_GT(alpha_W.y(), 0.0);
   EXPECT_NEAR(alpha_W.x(), 0.0, 1e-9 * alpha_W.norm());
-  // u solves rows 1-3 of Eq. 5 exactly; the yaw row then follows.
-  const Eigen::Matrix<double, 4, 3> M = vehicle.CalcFullAllocationMatrix();
-  const Eigen::Vector4d Tt = M * c.rotor_thrust_n;
-  EXPECT_NEAR(Tt[0], c.thrust_n, 1e-9);
-  EXPECT_NEAR(Tt[1], c.torque_n_m.x(), 1e-9);
-  EXPECT_NEAR(Tt[2], c.torque_n_m.y(), 1e-9);
-  EXPECT_NEAR(Tt[3], vehicle.torque_coeff_m * (-c.rotor_thrust_n[0] + c.rotor_thrust_n[1] +
-                                               c.rotor_thrust_n[2]),
+  // u solves rows 1-3 of Eq. 5 exactly (the rotors' forces u_i z_B at the hubs and their
+  // moments r_i x F_i); the yaw row then follows.
+  double T = 0.0;
+  Vector3d tau = Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const Vector3d r(vehicle.rotor_xy_m[static_cast<size_t>(i)].x(),
+                     vehicle.rotor_xy_m[static_cast<size_t>(i)].y(), 0.0);
+    T += c.rotor_thrust_n[i];
+    tau += r.cross(c.rotor_thrust_n[i] * Vector3d::UnitZ());
+  }
+  EXPECT_NEAR(T, c.thrust_n, 1e-9);
+  EXPECT_NEAR(tau.x(), c.torque_n_m.x(), 1e-9);
+  EXPECT_NEAR(tau.y(), c.torque_n_m.y(), 1e-9);
+  EXPECT_NEAR(controller.model().CalcFullAllocationMatrix().row(3).dot(c.rotor_thrust_n),
+              vehicle.torque_coeff_m * (-c.rotor_thrust_n[0] + c.rotor_thrust_n[1] + c.rotor_thrust_n[2]),
               1e-12);
 }
 
@@ -92,7 +87,7 @@ TEST(HoverControllerTest, TakesOffHoversAtOneMetreAndLetsTheVehicleSpin) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
   DiagramBuilder builder;
   auto* plant = builder.AddNamedSystem<physics::SpinnerPlant>("plant", vehicle);
-  auto* controller = builder.AddNamedSystem<HoverController>("controller", FromVehicle(vehicle));
+  auto* controller = builder.AddNamedSystem<HoverController>("controller", physics::MakeVehicleModel(vehicle));
   auto* ref = builder.AddNamedSystem<Constant>("ref", Vector3d(0.0, 0.0, 1.0));
   auto* still = builder.AddNamedSystem<Constant>("still_air", Vector3d::Zero());
   VectorLogOptions log_options;
@@ -139,16 +134,21 @@ TEST(HoverControllerTest, TakesOffHoversAtOneMetreAndLetsTheVehicleSpin) {
 }
 
 TEST(HoverControllerTest, BadParametersAreRejectedNamingThem) {
+  const vehicle::VehicleModel model = physics::MakeVehicleModel(physics::DefaultSpinnerParams());
+  vehicle::VehicleModel bad = model;
+  bad.mass_kg = -1.0;
+  EXPECT_NE(MessageOf([&] { HoverController c(bad); }).find("VehicleModel: mass_kg"), std::string::npos);
+  bad = model;
+  bad.rotor_xy_m[2] = Eigen::Vector2d(0.25, 0.0);
+  bad.rotor_xy_m[1] = Eigen::Vector2d(-0.125, 0.0);
+  EXPECT_NE(MessageOf([&] { HoverController c(bad); }).find("rotor_xy_m"), std::string::npos);
   HoverControllerParams p;
-  p.mass_kg = -1.0;
-  EXPECT_NE(MessageOf([&] { HoverController c(p); }).find("mass_kg"), std::string::npos);
-  p = HoverControllerParams();
-  p.rotor_xy_m[2] = Eigen::Vector2d(0.25, 0.0);
-  p.rotor_xy_m[1] = Eigen::Vector2d(-0.125, 0.0);
-  EXPECT_NE(MessageOf([&] { HoverController c(p); }).find("rotor_xy_m"), std::string::npos);
-  p = HoverControllerParams();
   p.max_tilt_rad = 2.0;
-  EXPECT_NE(MessageOf([&] { HoverController c(p); }).find("max_tilt_rad"), std::string::npos);
+  EXPECT_NE(MessageOf([&] { HoverController c(model, p); }).find("HoverControllerParams: max_tilt_rad"),
+            std::string::npos);
+  p = HoverControllerParams();
+  p.attitude_damping = 0.0;
+  EXPECT_NE(MessageOf([&] { HoverController c(model, p); }).find("attitude_damping"), std::string::npos);
 }
 
 }  // namespace

@@ -24,14 +24,20 @@ using Eigen::Vector3d;
 
 using ::spinner::testing::MessageOf;
 
-IndiParams FromVehicle(const physics::SpinnerParams& v) {
-  IndiParams p;
-  p.inertia_kg_m2 = v.inertia_kg_m2;
-  p.rotor_xy_m = v.rotor_xy_m;
-  p.thrust_coeff_n_per_rpm2 = v.thrust_coeff_n_per_rpm2;
-  p.min_rpm = v.min_rpm;
-  p.max_rpm = v.max_rpm;
-  return p;
+// The paper's vehicle as the controller models it.
+vehicle::VehicleModel Model() { return physics::MakeVehicleModel(physics::DefaultSpinnerParams()); }
+
+// Rows T, tau_x, tau_y of Eq. 5 written out from the hubs (x_i, y_i): the moments of thrusts
+// along z_B, independent of the model's own matrix.
+Eigen::Matrix3d RowsFromHubs(const physics::SpinnerParams& v) {
+  Eigen::Matrix3d m;
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector2d& r = v.rotor_xy_m[static_cast<size_t>(i)];
+    m(0, i) = 1.0;
+    m(1, i) = r.y();
+    m(2, i) = -r.x();
+  }
+  return m;
 }
 
 // Runs the block's periodic discrete update once on its own context.
@@ -83,7 +89,7 @@ TEST(IndiTest, FilterHasUnitDcGainAndTheClosedFormStepResponse) {
 
 TEST(IndiTest, WithWdotRefEqualToTheFilteredMeasurementTauDIsTauF) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  const Indi indi(FromVehicle(vehicle));
+  const Indi indi(physics::MakeVehicleModel(vehicle));
   auto context = indi.CreateDefaultContext();
   // Rotors off hover by a roll/pitch torque, and a constant angular acceleration.
   const Vector2d tau_meas(0.012, -0.02);
@@ -117,7 +123,7 @@ TEST(IndiTest, WithWdotRefEqualToTheFilteredMeasurementTauDIsTauF) {
 }
 
 TEST(IndiTest, FiltersStartAtSteadyStateAndStayInStep) {
-  const Indi indi{IndiParams{}};
+  const Indi indi{Model()};
   auto context = indi.CreateDefaultContext();
   const Vector3d rpm_meas(16000, 17000, 15000);
   SetInputs(indi, context.get(), Vector3d::Constant(3.7), Vector3d::Zero(), Vector3d(1, 2, 3),
@@ -125,7 +131,7 @@ TEST(IndiTest, FiltersStartAtSteadyStateAndStayInStep) {
   Step(indi, context.get());
   const Indi::Diagnostics d = indi.GetDiagnostics(*context);
   EXPECT_EQ(d.wdot_f, Vector2d::Zero());
-  const Vector3d u_m = indi.params().thrust_coeff_n_per_rpm2 * rpm_meas.cwiseAbs2();
+  const Vector3d u_m = indi.model().thrust_coeff_n_per_rpm2 * rpm_meas.cwiseAbs2();
   EXPECT_NEAR((d.tau_f - (indi.allocation_matrix() * u_m).tail<2>()).norm(), 0.0, 1e-15);
 }
 
@@ -134,9 +140,9 @@ TEST(IndiTest, FiltersStartAtSteadyStateAndStayInStep) {
 // INDI's incremental law drives w to 0 although it never sees d.
 TEST(IndiTest, RejectsAConstantUnknownTorqueInClosedLoop) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  const Indi indi(FromVehicle(vehicle));
+  const Indi indi(physics::MakeVehicleModel(vehicle));
   auto context = indi.CreateDefaultContext();
-  const Eigen::Matrix<double, 2, 3> rows = vehicle.CalcAllocationMatrix().bottomRows<2>();
+  const Eigen::Matrix<double, 2, 3> rows = RowsFromHubs(vehicle).bottomRows<2>();
   const Vector2d J = vehicle.inertia_kg_m2.head<2>();
   const Vector2d disturbance(0.05, -0.03);  // N m, about 10 % of the tilt authority
   const double k = 5.0, tau_motor = vehicle.motor_time_constant_s, h = indi.period_s();
@@ -167,8 +173,8 @@ TEST(IndiTest, RejectsAConstantUnknownTorqueInClosedLoop) {
 
 TEST(IndiTest, AllocationReproducesCollectiveAndTiltTorquesExactly) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  const Indi indi(FromVehicle(vehicle));
-  EXPECT_NEAR((indi.allocation_matrix() - vehicle.CalcAllocationMatrix()).norm(), 0.0, 1e-15);
+  const Indi indi(physics::MakeVehicleModel(vehicle));
+  EXPECT_NEAR((indi.allocation_matrix() - RowsFromHubs(vehicle)).norm(), 0.0, 1e-15);
   for (const double T : {5.0, 11.28, 20.0}) {
     for (const Vector2d& tau : {Vector2d(0, 0), Vector2d(0.05, -0.03), Vector2d(-0.1, 0.08)}) {
       const Indi::Allocation a = indi.Allocate(T, tau);
@@ -184,7 +190,7 @@ TEST(IndiTest, AllocationReproducesCollectiveAndTiltTorquesExactly) {
 
 TEST(IndiTest, YawIsNotAllocatedItFollowsFromTheThrusts) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  const Indi indi(FromVehicle(vehicle));
+  const Indi indi(physics::MakeVehicleModel(vehicle));
   auto context = indi.CreateDefaultContext();
   const Vector3d rpm = vehicle.CalcHoverRpm();
   const Vector3d u_ref = vehicle.CalcHoverThrusts();
@@ -197,13 +203,13 @@ TEST(IndiTest, YawIsNotAllocatedItFollowsFromTheThrusts) {
   EXPECT_EQ(indi.get_rpm_cmd_output_port().Eval(*other), a);  // wdot_ref z has no effect
   // The yaw torque is whatever the yaw row of Eq. 5 gives for the chosen thrusts.
   const Vector3d u = indi.GetDiagnostics(*context).thrust_cmd_n;
-  const double tau_z = (vehicle.CalcFullAllocationMatrix() * u)[3];
+  const double tau_z = indi.model().CalcFullAllocationMatrix().row(3).dot(u);
   EXPECT_NEAR(tau_z, vehicle.torque_coeff_m * (-u[0] + u[1] + u[2]), 1e-15);
   EXPECT_GT(tau_z, 0.0);
 }
 
 TEST(IndiTest, SaturationStaysWithinLimitsAndKeepsTheCollective) {
-  IndiParams p = FromVehicle(physics::DefaultSpinnerParams());
+  vehicle::VehicleModel p = Model();
   p.min_rpm = 4000.0;
   const Indi indi(p);
   const double k_t = p.thrust_coeff_n_per_rpm2;
@@ -256,7 +262,7 @@ TEST(IndiTest, SaturationStaysWithinLimitsAndKeepsTheCollective) {
 
 TEST(IndiTest, HoverGivesAbout16300Rpm) {
   const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
-  const Indi indi(FromVehicle(vehicle));
+  const Indi indi(physics::MakeVehicleModel(vehicle));
   const double per_rotor = vehicle.mass_kg * vehicle.gravity_m_s2 / 3.0;
   const double rpm = std::sqrt(per_rotor / vehicle.thrust_coeff_n_per_rpm2);
   EXPECT_NEAR(rpm, 16331.0, 1.0);
@@ -270,7 +276,7 @@ TEST(IndiTest, HoverGivesAbout16300Rpm) {
 }
 
 TEST(IndiTest, NonFiniteInputsHoldTheLastCommandAndAreCounted) {
-  const Indi indi{IndiParams{}};
+  const Indi indi{Model()};
   auto context = indi.CreateDefaultContext();
   EXPECT_EQ(indi.get_rpm_cmd_output_port().Eval(*context), Eigen::VectorXd::Zero(3));
   const Vector3d rpm(16000, 16500, 16200);
@@ -294,15 +300,15 @@ TEST(IndiTest, NonFiniteInputsHoldTheLastCommandAndAreCounted) {
   Step(indi, context.get());
   const Eigen::VectorXd out = indi.get_rpm_cmd_output_port().Eval(*context);
   EXPECT_TRUE(out.allFinite());
-  EXPECT_LE(out.maxCoeff(), indi.params().max_rpm);
-  EXPECT_GE(out.minCoeff(), indi.params().min_rpm);
+  EXPECT_LE(out.maxCoeff(), indi.model().max_rpm);
+  EXPECT_GE(out.minCoeff(), indi.model().min_rpm);
 }
 
 TEST(IndiTest, UpdatesAtItsRateInASimulator) {
   for (const double rate : {500.0, 200.0}) {
     IndiParams p;
     p.update_rate_hz = rate;
-    const Indi indi(p);
+    const Indi indi(Model(), p);
     Simulator simulator(indi);
     SetInputs(indi, &simulator.get_mutable_context(), Vector3d::Constant(3.7), Vector3d::Zero(),
               Vector3d::Zero(), Vector3d::Constant(16000));
@@ -315,19 +321,19 @@ TEST(IndiTest, UpdatesAtItsRateInASimulator) {
 TEST(IndiTest, RejectsBadParameters) {
   IndiParams p;
   p.update_rate_hz = 100.0;
-  const std::string slow = MessageOf([&] { Indi indi(p); });
+  const std::string slow = MessageOf([&] { Indi indi(Model(), p); });
   EXPECT_NE(slow.find("update_rate_hz"), std::string::npos) << slow;
   EXPECT_NE(slow.find(">= 200 Hz"), std::string::npos) << slow;
   EXPECT_NE(slow.find("100"), std::string::npos) << slow;
   p = IndiParams{};
   p.filter_cutoff_hz = 300.0;
-  EXPECT_NE(MessageOf([&] { Indi indi(p); }).find("filter_cutoff_hz"), std::string::npos);
-  p = IndiParams{};
-  p.rotor_xy_m[0] = Eigen::Vector2d(-0.3, 0.0);  // CoM outside the rotor triangle
-  EXPECT_NE(MessageOf([&] { Indi indi(p); }).find("rotor_xy_m"), std::string::npos);
-  p = IndiParams{};
-  p.min_rpm = 30000.0;
-  EXPECT_NE(MessageOf([&] { Indi indi(p); }).find("min_rpm"), std::string::npos);
+  EXPECT_NE(MessageOf([&] { Indi indi(Model(), p); }).find("IndiParams: filter_cutoff_hz"), std::string::npos);
+  vehicle::VehicleModel m = Model();
+  m.rotor_xy_m[0] = Eigen::Vector2d(-0.3, 0.0);  // CoM outside the rotor triangle
+  EXPECT_NE(MessageOf([&] { Indi indi(m); }).find("VehicleModel: rotor_xy_m"), std::string::npos);
+  m = Model();
+  m.min_rpm = 30000.0;
+  EXPECT_NE(MessageOf([&] { Indi indi(m); }).find("VehicleModel: min_rpm"), std::string::npos);
 }
 
 }  // namespace

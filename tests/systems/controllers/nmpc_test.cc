@@ -39,22 +39,24 @@ using State13 = S::Vector<double>;
 
 constexpr double kSpinRate = 9.3;  // the paper's steady spin, rad/s
 
-NmpcModelParams ModelParams() {
-  NmpcModelParams m;
-  m.yaw_damping_n_m_s = m.YawDampingForSpinRate(kSpinRate);
-  return m;
+// The paper's vehicle as the controller models it (configs/spinner.yaml).
+vehicle::VehicleModel Vehicle() { return physics::MakeVehicleModel(physics::DefaultSpinnerParams()); }
+
+// The prediction model with the yaw damping of the paper's steady spin.
+NmpcModel TestModel() {
+  return NmpcModel(Vehicle(), CalcYawDampingForSpinRate(Vehicle(), kSpinRate));
 }
 
 // The signed steady yaw rate of the model's hover: tau_z(hover) = c_psi w_z.
-double SteadyYawRate(const NmpcModelParams& m) {
-  return NmpcModel(m).Torque<double>(m.HoverThrusts())[2] / m.yaw_damping_n_m_s;
+double SteadyYawRate(const NmpcModel& m) {
+  return m.Torque<double>(m.vehicle().CalcHoverThrusts())[2] / m.yaw_damping_n_m_s();
 }
 
 // Default gains, the model's yaw damping, and a CPU time limit far above any solve so that
 // no assertion depends on the machine's speed or load.
 NmpcParams TestParams() {
   NmpcParams p;
-  p.model = ModelParams();
+  p.yaw_damping_n_m_s = TestModel().yaw_damping_n_m_s();
   p.max_solve_time_s = 2.0;
   return p;
 }
@@ -76,7 +78,7 @@ planning::ReferenceHorizon HoverHorizon(const NmpcParams& p, const Vector3d& pos
     planning::ReferencePoint r;
     r.time_s = k * h.dt_s;
     r.position = position;
-    r.collective_thrust_n = p.model.mass_kg * p.model.gravity_m_s2;
+    r.collective_thrust_n = Vehicle().mass_kg * Vehicle().gravity_m_s2;
     h.points.push_back(r);
   }
   return h;
@@ -85,7 +87,7 @@ planning::ReferenceHorizon HoverHorizon(const NmpcParams& p, const Vector3d& pos
 // x' = NmpcModel::Dynamics(x, u): the controller's own prediction model as a plant.
 class ModelPlant final : public LeafSystem {
  public:
-  ModelPlant(const NmpcModelParams& params, const State13& x0) : model_(params) {
+  ModelPlant(const NmpcModel& model, const State13& x0) : model_(model) {
     DeclareVectorInputPort("thrusts", 3);
     DeclareContinuousState(x0, 0, 0, NmpcModel::NX);
     DeclareVectorOutputPort("state", NmpcModel::NX, &ModelPlant::CalcState,
@@ -112,14 +114,14 @@ Vector3d Stats3(const Eigen::VectorXd& stats) {
 // The model.
 
 TEST(NmpcModelTest, HoverThrustsAtTheSteadySpinAreAnEquilibrium) {
-  const NmpcModelParams m = ModelParams();
-  const NmpcModel model(m);
-  const Vector3d u = m.HoverThrusts();
+  const NmpcModel model = TestModel();
+  const vehicle::VehicleModel& m = model.vehicle();
+  const Vector3d u = m.CalcHoverThrusts();
   EXPECT_NEAR(u.sum(), m.mass_kg * m.gravity_m_s2, 1e-12);
   const Vector3d tau = model.Torque<double>(u);
   EXPECT_NEAR(tau[0], 0.0, 1e-14);
   EXPECT_NEAR(tau[1], 0.0, 1e-14);
-  const double wz = SteadyYawRate(m);
+  const double wz = SteadyYawRate(model);
   EXPECT_NEAR(std::abs(wz), kSpinRate, 1e-12);
   for (double yaw : {0.0, 0.7, -2.4}) {
     const State13 x = HoverState(Vector3d(0.3, -1.0, 2.0), wz, yaw);
@@ -132,7 +134,7 @@ TEST(NmpcModelTest, HoverThrustsAtTheSteadySpinAreAnEquilibrium) {
     EXPECT_LT((S::QuaternionCoeffs(xdot) - qdot).cwiseAbs().maxCoeff(), 1e-15);
   }
   // A disturbance acceleration adds to v' and nothing else.
-  NmpcModel disturbed(m);
+  NmpcModel disturbed = model;
   const Vector3d d(0.3, -0.2, 0.5);
   disturbed.set_disturbance(d);
   const State13 x = HoverState(Vector3d::Zero(), wz);
@@ -142,14 +144,13 @@ TEST(NmpcModelTest, HoverThrustsAtTheSteadySpinAreAnEquilibrium) {
   EXPECT_EQ(S::QuaternionCoeffs(diff), Vector4d::Zero());
   EXPECT_EQ(S::AngularVelocity(diff), Vector3d::Zero());
   // Without the damping the same hover spins up at tau_z / J_zz.
-  NmpcModelParams undamped = m;
-  undamped.yaw_damping_n_m_s = 0.0;
-  const State13 xdot = NmpcModel(undamped).Dynamics<double>(HoverState(Vector3d::Zero(), wz), u);
+  const NmpcModel undamped(m, 0.0);
+  const State13 xdot = undamped.Dynamics<double>(HoverState(Vector3d::Zero(), wz), u);
   EXPECT_NEAR(S::AngularVelocity(xdot).z(), tau[2] / m.inertia_kg_m2[2], 1e-12);
 }
 
 TEST(NmpcModelTest, DynamicsAutoDiffJacobianMatchesCentralDifferences) {
-  const NmpcModel model(ModelParams());
+  const NmpcModel model = TestModel();
   std::mt19937 gen(7);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
   constexpr int NZ = NmpcModel::NX + NmpcModel::NU;
@@ -201,16 +202,7 @@ TEST(NmpcModelTest, AgreesWithSpinnerPlantWithoutItsExtraEffects) {
   vehicle.ground_enabled = false;
   vehicle.rotor_gyroscopics = false;
   const physics::SpinnerPlant plant(vehicle);
-  NmpcModelParams m;
-  m.mass_kg = vehicle.mass_kg;
-  m.gravity_m_s2 = vehicle.gravity_m_s2;
-  m.inertia_kg_m2 = vehicle.inertia_kg_m2;
-  m.drag_kg_s = vehicle.drag_kg_s;
-  m.rotor_xy_m = vehicle.rotor_xy_m;
-  m.spin = vehicle.spin;
-  m.torque_coeff_m = vehicle.torque_coeff_m;
-  m.yaw_damping_n_m_s = 0.0;  // no plates: nothing damps the spin
-  const NmpcModel model(m);
+  const NmpcModel model(physics::MakeVehicleModel(vehicle), 0.0);  // no plates: nothing damps the spin
 
   auto context = plant.CreateDefaultContext();
   plant.get_wind_input_port().FixValue(context.get(), Vector3d::Zero());
@@ -258,10 +250,10 @@ TEST(NmpcModelTest, AgreesWithSpinnerPlantWithoutItsExtraEffects) {
 // The block.
 
 TEST(NmpcTest, OutputsBeforeTheFirstUpdateAreHoverThrusts) {
-  const Nmpc nmpc(TestParams());
+  const Nmpc nmpc(Vehicle(), TestParams());
   auto context = nmpc.CreateDefaultContext();
   const Eigen::VectorXd u = nmpc.get_thrusts_output_port().Eval(*context);
-  EXPECT_LT((u - nmpc.params().model.HoverThrusts()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((u - Vehicle().CalcHoverThrusts()).cwiseAbs().maxCoeff(), 1e-15);
   EXPECT_EQ(nmpc.get_wdot_ref_output_port().Eval(*context), Eigen::VectorXd::Zero(3));
   EXPECT_EQ(nmpc.get_stats_output_port().Eval(*context), Eigen::VectorXd::Zero(NmpcStats::kSize));
   EXPECT_TRUE(nmpc.GetPlannedStates(*context).empty());
@@ -276,8 +268,8 @@ TEST(NmpcTest, OutputsBeforeTheFirstUpdateAreHoverThrusts) {
 
 TEST(NmpcTest, NonFiniteStateIsRejectedAndTheOutputsStayFiniteAndBounded) {
   const NmpcParams p = TestParams();
-  const Nmpc nmpc(p);
-  const double wz = SteadyYawRate(p.model);
+  const Nmpc nmpc(Vehicle(), p);
+  const double wz = SteadyYawRate(nmpc.model());
   const Vector3d target(0.0, 0.0, 1.0);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   auto check_outputs = [&](const Context& c) {
@@ -297,7 +289,7 @@ TEST(NmpcTest, NonFiniteStateIsRejectedAndTheOutputsStayFiniteAndBounded) {
     nmpc.get_disturbance_input_port().FixValue(&c, Vector3d::Zero());
     sim.AdvanceTo(0.005);
     EXPECT_EQ(Stats3(nmpc.get_stats_output_port().Eval(c)), Vector3d(1, 1, -1));
-    EXPECT_LT((Vector3d(nmpc.get_thrusts_output_port().Eval(c)) - p.model.HoverThrusts())
+    EXPECT_LT((Vector3d(nmpc.get_thrusts_output_port().Eval(c)) - Vehicle().CalcHoverThrusts())
                   .cwiseAbs().maxCoeff(), 1e-12);
     check_outputs(c);
   }
@@ -352,7 +344,7 @@ TEST(NmpcTest, NonFiniteStateIsRejectedAndTheOutputsStayFiniteAndBounded) {
 
 TEST(NmpcTest, AReferenceOfTheWrongSizeOrDtThrowsNamingBoth) {
   const NmpcParams p = TestParams();
-  const Nmpc nmpc(p);
+  const Nmpc nmpc(Vehicle(), p);
   for (const auto& [points, dt, got] :
        {std::tuple<int, double, std::string>{20, 0.05, "20 points at dt 0.05"},
         std::tuple<int, double, std::string>{22, 0.05, "22 points at dt 0.05"},
@@ -381,16 +373,13 @@ struct ClosedLoop {
 ClosedLoop MakeClosedLoop(const NmpcParams& p, const State13& x0, const Vector3d& target) {
   DiagramBuilder builder;
   ClosedLoop loop;
-  auto* plant = builder.AddNamedSystem<ModelPlant>("plant", p.model, x0);
+  auto* plant = builder.AddNamedSystem<ModelPlant>("plant", NmpcModel(Vehicle(), p.yaw_damping_n_m_s), x0);
   planning::TrajectorySourceParams sp;
-  sp.flatness.mass_kg = p.model.mass_kg;
-  sp.flatness.gravity_m_s2 = p.model.gravity_m_s2;
-  sp.flatness.drag_kg_s = p.model.drag_kg_s;
   sp.horizon_steps = p.horizon_stages;
   sp.horizon_dt_s = p.stage_dt_s;
   auto* source = builder.AddNamedSystem<planning::TrajectorySource>(
-      "trajectory", std::make_shared<planning::HoverTrajectory>(target), sp);
-  auto* nmpc = builder.AddNamedSystem<Nmpc>("nmpc", p);
+      "trajectory", std::make_shared<planning::HoverTrajectory>(target), Vehicle(), sp);
+  auto* nmpc = builder.AddNamedSystem<Nmpc>("nmpc", Vehicle(), p);
   auto* no_disturbance = builder.AddNamedSystem<Constant>("no_disturbance", Vector3d::Zero());
   builder.Connect(no_disturbance->get_output_port(0), nmpc->get_disturbance_input_port());
   builder.Connect(plant->get_output_port(0), nmpc->get_state_input_port());
@@ -404,7 +393,7 @@ ClosedLoop MakeClosedLoop(const NmpcParams& p, const State13& x0, const Vector3d
 
 TEST(NmpcTest, ThrustsStayWithinBoundsForAnImpossibleReference) {
   const NmpcParams p = TestParams();
-  const double wz = SteadyYawRate(p.model);
+  const double wz = SteadyYawRate(NmpcModel(Vehicle(), p.yaw_damping_n_m_s));
   for (double dz : {100.0, -100.0}) {
     const ClosedLoop loop = MakeClosedLoop(p, HoverState(Vector3d(0, 0, 1), wz),
                                            Vector3d(0.0, 0.0, 1.0 + dz));
@@ -440,7 +429,7 @@ TEST(NmpcTest, ThrustsStayWithinBoundsForAnImpossibleReference) {
 
 TEST(NmpcTest, ConvergesOnItsOwnModelFromAnOffsetHover) {
   const NmpcParams p = TestParams();
-  const double wz = SteadyYawRate(p.model);
+  const double wz = SteadyYawRate(NmpcModel(Vehicle(), p.yaw_damping_n_m_s));
   const Vector3d target(0.0, 0.0, 1.0);
   const Vector3d offset = 0.5 * Vector3d(0.6, -0.6, 0.5).normalized();
   const ClosedLoop loop = MakeClosedLoop(p, HoverState(target + offset, wz, 0.4), target);
@@ -484,24 +473,10 @@ TEST(NmpcTest, ValidateNmpcParamsNamesTheField) {
       {[](NmpcParams* p) { p->q_tilt_rate[2] = -1.0; }, "NmpcParams: q_tilt_rate"},
       {[](NmpcParams* p) { p->q_thrust[0] = -1.0; }, "NmpcParams: q_thrust"},
       {[](NmpcParams* p) { p->terminal_weight_scale = -1.0; }, "NmpcParams: terminal_weight_scale"},
-      {[](NmpcParams* p) { p->thrust_coeff_n_per_rpm2 = 0.0; }, "NmpcParams: thrust_coeff_n_per_rpm2"},
-      {[](NmpcParams* p) { p->min_rpm = -1.0; }, "NmpcParams: min_rpm"},
-      {[](NmpcParams* p) { p->max_rpm = p->min_rpm; }, "NmpcParams: max_rpm"},
-      {[](NmpcParams* p) { p->max_rpm = 5000.0; }, "too low to hover"},
+      {[](NmpcParams* p) { p->yaw_damping_n_m_s = -1.0; }, "NmpcParams: yaw_damping_n_m_s"},
       {[](NmpcParams* p) { p->max_solve_time_s = -1.0; }, "NmpcParams: max_solve_time_s"},
       {[](NmpcParams* p) { p->max_iterations = 0; }, "NmpcParams: max_iterations"},
       {[](NmpcParams* p) { p->tolerance = 0.0; }, "NmpcParams: tolerance"},
-      {[](NmpcParams* p) { p->model.mass_kg = -1.0; }, "NmpcModelParams: mass_kg"},
-      {[](NmpcParams* p) { p->model.gravity_m_s2 = 0.0; }, "NmpcModelParams: gravity_m_s2"},
-      {[](NmpcParams* p) { p->model.inertia_kg_m2[1] = 0.0; }, "NmpcModelParams: inertia_kg_m2"},
-      {[](NmpcParams* p) { p->model.drag_kg_s[0] = -0.1; }, "NmpcModelParams: drag_kg_s"},
-      {[](NmpcParams* p) { p->model.spin[2] = 0.5; }, "NmpcModelParams: spin"},
-      {[](NmpcParams* p) { p->model.torque_coeff_m = 0.0; }, "NmpcModelParams: torque_coeff_m"},
-      {[](NmpcParams* p) { p->model.yaw_damping_n_m_s = -1.0; }, "NmpcModelParams: yaw_damping_n_m_s"},
-      {[](NmpcParams* p) { p->model.rotor_xy_m[1] = p->model.rotor_xy_m[0]; },
-       "NmpcModelParams: rotor_xy_m"},
-      {[](NmpcParams* p) { p->model.rotor_xy_m[0].x() = std::nan(""); },
-       "NmpcModelParams: rotor_xy_m"},
   };
   EXPECT_NO_THROW(ValidateNmpcParams(TestParams()));
   for (const auto& [mutate, field] : cases) {
@@ -509,10 +484,17 @@ TEST(NmpcTest, ValidateNmpcParamsNamesTheField) {
     mutate(&p);
     EXPECT_MESSAGE(ValidateNmpcParams(p), field.c_str());
     EXPECT_THROW(ValidateNmpcParams(p), std::invalid_argument) << field;
-    EXPECT_MESSAGE(Nmpc{p}, field.c_str());  // the constructor validates too
+    EXPECT_MESSAGE((Nmpc{Vehicle(), p}), field.c_str());  // the constructor validates too
   }
-  EXPECT_MESSAGE(NmpcModelParams().YawDampingForSpinRate(0.0), "spin rate");
-  EXPECT_MESSAGE(NmpcModelParams().YawDampingForSpinRate(-3.0), "spin rate");
+  // The vehicle model is checked by the constructor (vehicle_model.h has the cases).
+  vehicle::VehicleModel low = Vehicle();
+  low.max_rpm = 5000.0;
+  EXPECT_MESSAGE((Nmpc{low, TestParams()}), "VehicleModel: max_rpm must be above the hover speed");
+  vehicle::VehicleModel collinear = Vehicle();
+  collinear.rotor_xy_m[1] = collinear.rotor_xy_m[0];
+  EXPECT_MESSAGE((Nmpc{collinear, TestParams()}), "VehicleModel: rotor_xy_m");
+  EXPECT_MESSAGE(CalcYawDampingForSpinRate(Vehicle(), 0.0), "spin rate");
+  EXPECT_MESSAGE(CalcYawDampingForSpinRate(Vehicle(), -3.0), "spin rate");
 }
 
 }  // namespace

@@ -4,4 +4,4 @@
 spinner_test(NAME planning_test
   SOURCES ${PROJECT_SOURCE_DIR}/tests/test_utilities/allocation_counter.cc lemniscate_test.cc flatness_test.cc trajectory_source_test.cc
           minco_trajectory_test.cc
-  DEPS spinner_systems_planning)
+  DEPS spinner_systems_planning spinner_vehicle)

@@ -8,10 +8,12 @@
 #include <gtest/gtest.h>
 
 #include "spinner/systems/planning/lemniscate.h"
-#include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/paper_vehicle_model.h"
 
 namespace spinner::systems::planning {
 namespace {
+
+using ::spinner::testing::PaperVehicleModel;
 
 bool AllFinite(const ReferencePoint& r) {
   return r.position.allFinite() && r.velocity.allFinite() && r.acceleration.allFinite() &&
@@ -20,7 +22,7 @@ bool AllFinite(const ReferencePoint& r) {
 }
 
 TEST(FlatnessTest, HoverIsUprightWithWeightThrust) {
-  const FlatnessParams params;
+  const vehicle::VehicleModel params = PaperVehicleModel();
   FlatOutput flat;
   flat.position = Eigen::Vector3d(1, 2, 3);
   const ReferencePoint r = CalcReferencePoint(flat, params, 4.5);
@@ -34,7 +36,7 @@ TEST(FlatnessTest, HoverIsUprightWithWeightThrust) {
 }
 
 TEST(FlatnessTest, YawAveragedDrag) {
-  const FlatnessParams params;
+  const vehicle::VehicleModel params = PaperVehicleModel();
   EXPECT_EQ(CalcYawAveragedDrag(params), Eigen::Vector3d(0.49, 0.49, 0.65));
   // It is the mean of R_z(psi) D R_z(psi)^T over a turn (the file comment's claim).
   Eigen::Matrix3d mean = Eigen::Matrix3d::Zero();
@@ -49,7 +51,7 @@ TEST(FlatnessTest, YawAveragedDrag) {
 // Along the lemniscate: T z_b = m (a + g e_z) + D_avg v (Eq. 2 with D_avg), the attitude,
 // and the rates against central differences.
 TEST(FlatnessTest, LemniscateReferenceSatisfiesTheModel) {
-  const FlatnessParams params;
+  const vehicle::VehicleModel params = PaperVehicleModel();
   const Lemniscate lem;
   const Eigen::Vector3d d = CalcYawAveragedDrag(params);
   const double h = 1e-5;
@@ -87,7 +89,7 @@ TEST(FlatnessTest, LemniscateReferenceSatisfiesTheModel) {
 // The tilt the lemniscate asks for is the one a hand calculation gives: at a pure horizontal
 // acceleration a_x with no velocity, tan(tilt) = a_x / g about +y.
 TEST(FlatnessTest, PureHorizontalAccelerationTiltsAboutY) {
-  const FlatnessParams params;
+  const vehicle::VehicleModel params = PaperVehicleModel();
   FlatOutput flat;
   flat.acceleration = Eigen::Vector3d(2.0, 0.0, 0.0);
   const ReferencePoint r = CalcReferencePoint(flat, params, 0.0);
@@ -98,7 +100,7 @@ TEST(FlatnessTest, PureHorizontalAccelerationTiltsAboutY) {
 }
 
 TEST(FlatnessTest, FreeFallAndInversionGiveNoNaN) {
-  const FlatnessParams params;
+  const vehicle::VehicleModel params = PaperVehicleModel();
   FlatOutput flat;
   flat.acceleration = Eigen::Vector3d(0, 0, -9.81);  // exactly the free fall: f = 0
   flat.jerk = Eigen::Vector3d(1, -2, 3);
@@ -126,19 +128,6 @@ TEST(FlatnessTest, FreeFallAndInversionGiveNoNaN) {
   EXPECT_LT((r.attitude * Eigen::Vector3d::UnitZ() + Eigen::Vector3d::UnitZ()).norm(), 1e-15);
   EXPECT_EQ(r.attitude.z(), 0.0);
   EXPECT_NEAR(r.collective_thrust_n, 1.15 * 9.81, 1e-12);
-}
-
-TEST(FlatnessTest, BadParamsAreNamed) {
-  FlatnessParams p;
-  p.mass_kg = 0;
-  EXPECT_MESSAGE(ValidateFlatnessParams(p), "FlatnessParams: mass_kg must be positive, got 0");
-  p = FlatnessParams{};
-  p.gravity_m_s2 = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_MESSAGE(ValidateFlatnessParams(p), "gravity_m_s2");
-  p = FlatnessParams{};
-  p.drag_kg_s.z() = -0.1;
-  EXPECT_MESSAGE(ValidateFlatnessParams(p), "drag_kg_s must be >= 0", "-0.1");
-  EXPECT_NO_THROW(ValidateFlatnessParams(FlatnessParams{}));
 }
 
 }  // namespace

@@ -11,9 +11,12 @@
 #include "spinner/systems/planning/lemniscate.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/paper_vehicle_model.h"
 
 namespace spinner::systems::planning {
 namespace {
+
+using ::spinner::testing::PaperVehicleModel;
 
 void ExpectSamePoint(const ReferencePoint& a, const ReferencePoint& b) {
   EXPECT_EQ(a.time_s, b.time_s);
@@ -28,7 +31,7 @@ void ExpectSamePoint(const ReferencePoint& a, const ReferencePoint& b) {
 }
 
 TEST(TrajectorySourceTest, PortsAndDefaults) {
-  const TrajectorySource source(std::make_shared<Lemniscate>());
+  const TrajectorySource source(std::make_shared<Lemniscate>(), PaperVehicleModel());
   EXPECT_EQ(source.num_input_ports(), 0);
   ASSERT_EQ(source.num_output_ports(), 2);
   EXPECT_EQ(source.get_reference_output_port().get_name(), "reference");
@@ -51,8 +54,9 @@ TEST(TrajectorySourceTest, HorizonMatchesDirectEvaluation) {
   TrajectorySourceParams params;
   params.horizon_steps = 12;
   params.horizon_dt_s = 0.1;
-  params.flatness.mass_kg = 1.3;
-  const TrajectorySource source(lem, params);
+  vehicle::VehicleModel model = PaperVehicleModel();
+  model.mass_kg = 1.3;
+  const TrajectorySource source(lem, model, params);
   auto context = source.CreateDefaultContext();
   for (double t : {0.0, 2.95, 7.3, lem->end_time() - 0.4}) {
     context->SetTime(t);
@@ -62,7 +66,7 @@ TEST(TrajectorySourceTest, HorizonMatchesDirectEvaluation) {
     for (int k = 0; k <= 12; ++k) {
       const double tk = t + k * 0.1;
       ExpectSamePoint(horizon.points[static_cast<std::size_t>(k)],
-                      CalcReferencePoint(lem->Eval(tk), params.flatness, tk));
+                      CalcReferencePoint(lem->Eval(tk), model, tk));
     }
     const FlatOutput flat = lem->Eval(t);
     const Eigen::VectorXd& y = source.get_reference_output_port().Eval(*context);
@@ -81,7 +85,7 @@ TEST(TrajectorySourceTest, HorizonMatchesDirectEvaluation) {
 }
 
 TEST(TrajectorySourceTest, OutputsFollowTheContextTime) {
-  const TrajectorySource source(std::make_shared<Lemniscate>());
+  const TrajectorySource source(std::make_shared<Lemniscate>(), PaperVehicleModel());
   auto context = source.CreateDefaultContext();
   context->SetTime(5.0);
   const Eigen::VectorXd y5 = source.get_reference_output_port().Eval(*context);
@@ -100,7 +104,7 @@ TEST(TrajectorySourceTest, OutputsFollowTheContextTime) {
 }
 
 TEST(TrajectorySourceTest, HoverSourceHoldsWeightThrust) {
-  const TrajectorySource source(std::make_shared<HoverTrajectory>(Eigen::Vector3d(0, 0, 1)));
+  const TrajectorySource source(std::make_shared<HoverTrajectory>(Eigen::Vector3d(0, 0, 1)), PaperVehicleModel());
   auto context = source.CreateDefaultContext();
   context->SetTime(3.0);
   for (const ReferencePoint& r : source.get_horizon_output_port().Eval<ReferenceHorizon>(*context).points) {
@@ -110,7 +114,7 @@ TEST(TrajectorySourceTest, HoverSourceHoldsWeightThrust) {
 }
 
 TEST(TrajectorySourceTest, CalcAllocatesNothing) {
-  const TrajectorySource source(std::make_shared<Lemniscate>());
+  const TrajectorySource source(std::make_shared<Lemniscate>(), PaperVehicleModel());
   auto context = source.CreateDefaultContext();
   context->SetTime(1.0);
   source.get_reference_output_port().Eval(*context);
@@ -134,18 +138,19 @@ TEST(TrajectorySourceTest, CalcAllocatesNothing) {
 
 TEST(TrajectorySourceTest, BadParamsAreNamed) {
   auto lem = std::make_shared<Lemniscate>();
-  EXPECT_MESSAGE(TrajectorySource(nullptr), "TrajectorySource: trajectory must not be null");
+  const vehicle::VehicleModel model = PaperVehicleModel();
+  EXPECT_MESSAGE(TrajectorySource(nullptr, model), "TrajectorySource: trajectory must not be null");
   TrajectorySourceParams p;
   p.horizon_steps = 0;
-  EXPECT_MESSAGE(TrajectorySource(lem, p), "TrajectorySource: horizon_steps must be >= 1, got 0");
+  EXPECT_MESSAGE(TrajectorySource(lem, model, p), "TrajectorySource: horizon_steps must be >= 1, got 0");
   p = TrajectorySourceParams{};
   p.horizon_dt_s = 0.0;
-  EXPECT_MESSAGE(TrajectorySource(lem, p), "horizon_dt_s must be positive, got 0");
+  EXPECT_MESSAGE(TrajectorySource(lem, model, p), "horizon_dt_s must be positive, got 0");
   p.horizon_dt_s = std::numeric_limits<double>::infinity();
-  EXPECT_MESSAGE(TrajectorySource(lem, p), "horizon_dt_s");
-  p = TrajectorySourceParams{};
-  p.flatness.mass_kg = -1;
-  EXPECT_MESSAGE(TrajectorySource(lem, p), "FlatnessParams: mass_kg");
+  EXPECT_MESSAGE(TrajectorySource(lem, model, p), "horizon_dt_s");
+  vehicle::VehicleModel bad = model;
+  bad.mass_kg = -1;
+  EXPECT_MESSAGE(TrajectorySource(lem, bad), "VehicleModel: mass_kg");
 }
 
 }  // namespace
