@@ -47,6 +47,7 @@
 #include "spinner/systems/controllers/hover_controller.h"
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/systems/primitives/vector_log.h"
+#include "spinner/vehicle/body_state.h"
 
 namespace spinner {
 namespace {
@@ -151,8 +152,8 @@ StudyConfig ReadStudy(const study::Config& c, const SpinnerParams& vehicle) {
   return s;
 }
 
-systems::HoverControllerParams ReadController(const study::Config& c, const SpinnerParams& v) {
-  systems::HoverControllerParams p = examples::HoverControllerParamsFor(v);
+systems::HoverControllerParams ReadController(const study::Config& c) {
+  systems::HoverControllerParams p;
   p.position_gain_1_s = c.GetDouble("controller.position_gain_1_s");
   p.velocity_gain_1_s = c.GetDouble("controller.velocity_gain_1_s");
   p.max_speed_m_s = c.GetDouble("controller.max_speed_m_s");
@@ -276,14 +277,15 @@ Flight Fly(const SpinnerParams& vehicle, const systems::HoverControllerParams& c
            const StudyConfig& s, const std::string& label, bool progress) {
   systems::DiagramBuilder builder;
   auto* plant = builder.AddNamedSystem<SpinnerPlant>("plant", vehicle);
-  auto* controller = builder.AddNamedSystem<systems::HoverController>("controller", control);
+  auto* controller = builder.AddNamedSystem<systems::HoverController>(
+      "controller", physics::MakeVehicleModel(vehicle), control);
   auto* ref = builder.AddNamedSystem<systems::Constant>("position_ref",
                                                        Eigen::Vector3d(0.0, 0.0, s.altitude_m));
   auto* still = builder.AddNamedSystem<systems::Constant>("still_air", Eigen::Vector3d::Zero());
   systems::VectorLogOptions log_options;
   log_options.period = s.sample_s;
   log_options.reserve = static_cast<int>(s.duration_s / s.sample_s) + 2;
-  auto* log = builder.AddNamedSystem<systems::VectorLog>("log", SpinnerPlant::kStateSize, log_options);
+  auto* log = builder.AddNamedSystem<systems::VectorLog>("log", vehicle::BodyState::kSize, log_options);
   builder.Connect(plant->get_state_output_port(), controller->get_state_input_port());
   builder.Connect(ref->get_output_port(0), controller->get_position_ref_input_port());
   builder.Connect(controller->get_rpm_cmd_output_port(), plant->get_rpm_cmd_input_port());
@@ -311,8 +313,8 @@ Flight Fly(const SpinnerParams& vehicle, const systems::HoverControllerParams& c
   const auto& record = log->GetLog(diagram->GetSubsystemContext(*log, sim.get_context()));
   for (int k = 0; k < record.num_samples(); ++k) {
     f.t.push_back(record.time(k));
-    f.yaw_rate.push_back(record.value(k)[12]);
-    f.altitude.push_back(record.value(k)[2]);
+    f.yaw_rate.push_back(vehicle::BodyState::AngularVelocity(record.value(k)).z());
+    f.altitude.push_back(vehicle::BodyState::Position(record.value(k)).z());
   }
   // Steady: the mean (and spread) over the last window.
   double sum = 0, sum2 = 0;
@@ -349,7 +351,7 @@ int Run(const study::StudyOptions& options) {
   const study::Config& config = options.config();
   const SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
   const StudyConfig s = ReadStudy(config, vehicle);
-  const systems::HoverControllerParams control = ReadController(config, vehicle);
+  const systems::HoverControllerParams control = ReadController(config);
   const bool progress = !options.quiet();
   study::Results results;
   const auto wall0 = std::chrono::steady_clock::now();

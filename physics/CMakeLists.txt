@@ -1,7 +1,7 @@
 spinner_library(NAME spinner_physics
   SOURCES mass_spring_damper.cc
           multibody_spec.cc simbody_model.cc simbody_plant.cc simbody_native_run.cc
-  DEPS spinner_systems_framework spinner_study
+  DEPS spinner_systems_framework spinner_study spinner_vehicle
   PRIVATE_DEPS spinner_deps_sundials_simbody)
 
 # The files that include Simbody.h (see cmake/SpinnerDependencies.cmake).
@@ -9,8 +9,7 @@ spinner_sources_include_simbody(simbody_model.cc simbody_plant.cc simbody_native
 
 # --- The SPINNER vehicle -------------------------------------------------------
 # configs/spinner.yaml is compiled in as the vehicle's defaults (DefaultSpinnerYaml());
-# editing it re-runs CMake. It is read through study::Config (spinner_params.h), hence the
-# dependency on spinner_study.
+# editing it re-runs CMake. LoadSpinnerParams reads it through spinner_study's Config.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${PROJECT_SOURCE_DIR}/configs/spinner.yaml)
 file(READ ${PROJECT_SOURCE_DIR}/configs/spinner.yaml SPINNER_VEHICLE_YAML)

@@ -14,4 +14,4 @@ spinner_library(NAME spinner_examples_support INTERNAL
     fov_metrics.cc
   DEPS spinner_study nlohmann_json::nlohmann_json spinner_simulator spinner_physics spinner_systems_primitives
        spinner_systems_controllers spinner_diagrams_spinner spinner_diagrams spinner_systems_framework
-       spinner_systems_sensors spinner_systems_estimators spinner_systems_hardware)
+       spinner_systems_sensors spinner_systems_estimators spinner_systems_hardware spinner_vehicle)
