@@ -4,7 +4,9 @@
 
 #include <fstream>
 #include <limits>
+#include <map>
 #include <sstream>
+#include <system_error>
 #include <utility>
 
 #include "spinner/study/config_node.h"
@@ -173,8 +175,13 @@ class Overlay {
   }
 
   void Assign(Node& dst, const YAML::Node& value, const std::string& path,
-              const YAML::Mark& key_mark) const {
+              const YAML::Mark& key_mark) {
     const YAML::Mark mark = value.IsNull() || value.Mark().line < 0 ? key_mark : value.Mark();
+    if (dst.type != Type::kMap) {
+      // One source gives each key once: `a: 1` twice, or `a.b: 1` beside `a: {b: 2}`.
+      const auto [it, added] = assigned_.emplace(path, source_.At(key_mark));
+      if (!added) Fail(key_mark, "config key '" + path + "' is given twice (also at " + it->second + ")");
+    }
     if (dst.type == Type::kMap) {
       if (value.IsNull()) return;
       if (!value.IsMap()) TypeError(mark, path, dst.type, value);
@@ -258,6 +265,7 @@ class Overlay {
   const Node& schema_root_;
   std::string prefix_;
   Source source_;
+  std::map<std::string, std::string> assigned_;  // leaf path -> where it was first given
 };
 
 }  // namespace
@@ -283,15 +291,23 @@ Config Config::FromDefaults(std::string_view defaults_yaml) {
 }
 
 void Config::MergeFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ConfigError("cannot read config file '" + path.string() + "': it is a directory");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError("cannot read config file '" + path.string() + "'");
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw ConfigError("cannot read config file '" + path.string() + "'");
-  MergeYaml(text.str(), path.string());
+  Merge(text.str(), path.string(), /*empty_ok=*/false);
 }
 
 void Config::MergeYaml(std::string_view yaml_text, std::string_view source_name) {
+  Merge(yaml_text, source_name, /*empty_ok=*/true);
+}
+
+void Config::Merge(std::string_view yaml_text, std::string_view source_name, bool empty_ok) {
   const Source source{std::string(source_name), ""};
   YAML::Node root;
   try {
@@ -299,13 +315,16 @@ void Config::MergeYaml(std::string_view yaml_text, std::string_view source_name)
   } catch (const YAML::Exception& e) {
     throw ConfigError(source.At(e.mark) + ": YAML syntax error: " + e.msg);
   }
-  if (root.IsNull()) return;  // an empty file changes nothing
+  if (root.IsNull()) {
+    if (empty_ok) return;  // text from code: nothing to change
+    throw ConfigError(source.file + ": the config file holds no keys (it is empty or only comments)");
+  }
   if (!root.IsMap()) {
     throw ConfigError(source.At(root.Mark()) + ": expected a map of config keys, got " +
                       Describe(root));
   }
   Node updated = *node_;
-  const Overlay overlay(*node_, prefix_, source);
+  Overlay overlay(*node_, prefix_, source);
   const std::string origin = updated.origin;
   overlay.Assign(updated, root, prefix_, root.Mark());
   updated.origin = origin;
@@ -316,7 +335,7 @@ void Config::Set(std::string_view path, std::string_view value_text, std::string
   const std::string where = origin.empty()
                                 ? "--set " + std::string(path) + "=" + std::string(value_text)
                                 : std::string(origin);
-  const Overlay overlay(*node_, prefix_, Source{"", where});
+  Overlay overlay(*node_, prefix_, Source{"", where});
   YAML::Node value;
   try {
     value = YAML::Load(std::string(value_text));
@@ -399,6 +418,27 @@ Config Config::Sub(std::string_view path) const {
 }
 
 std::vector<std::string> Config::Keys() const { return node_->keys; }
+
+std::vector<std::string> Config::LeafPaths() const {
+  std::vector<std::string> all, leaves;
+  CollectPaths(*node_, "", &all);
+  for (const std::string& path : all) {
+    if (Lookup(path, "LeafPaths").type != Type::kMap) leaves.push_back(path);
+  }
+  return leaves;
+}
+
+std::string_view Config::TypeOf(std::string_view path) const {
+  return TypeName(Lookup(path, "TypeOf").type);
+}
+
+std::string Config::ValueText(std::string_view path) const {
+  Node map;
+  map.keys.push_back("v");
+  map.children.push_back(Lookup(path, "ValueText"));
+  const std::string line = internal::WriteYaml(map);  // "v: <value>\n"
+  return line.substr(3, line.size() - 4);
+}
 
 std::string Config::Where(std::string_view path) const { return Lookup(path, "Where").origin; }
 

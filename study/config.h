@@ -22,7 +22,9 @@
 ///   `my.yaml:3: config key 'plant.mass' expects a number, got string 'heavy'`
 ///   `--set plant.mass=nan: config key 'plant.mass' expects a finite number, got 'nan' ...`
 /// NaN and infinity (`.nan`, `nan`, `.inf`, `1e999`, ...) are rejected where a number enters.
-/// A key in a file may also be a dotted path (`plant.mass: 1.2` at top level).
+/// A key in a file may also be a dotted path (`plant.mass: 1.2` at top level). One file gives
+/// each key once: a key given twice (`mass: 1` twice, or `plant.mass` beside `plant: {mass}`)
+/// is an error naming both places.
 /// Overlays are all-or-nothing: after a throw the Config is unchanged.
 ///
 /// Program errors throw std::logic_error naming the path: asking a getter for a key that is not
@@ -61,10 +63,12 @@ class Config {
   /// @throws std::logic_error if the text is not valid YAML or holds an unsupported value.
   static Config FromDefaults(std::string_view defaults_yaml);
 
-  /// Overlays the YAML file at `path`. Errors carry `path:line:`.
+  /// Overlays the YAML file at `path`. Errors carry `path:line:`. A directory, a file that
+  /// cannot be read and a file with no keys (empty or only comments) are errors too.
   void MergeFile(const std::filesystem::path& path);
 
-  /// Overlays YAML text; `source_name` stands in for the file name in messages.
+  /// Overlays YAML text; `source_name` stands in for the file name in messages. Empty text
+  /// changes nothing.
   void MergeYaml(std::string_view yaml_text, std::string_view source_name);
 
   /// Overlays one value: `value_text` is a YAML scalar or flow sequence (`[1, 2, 3]`).
@@ -86,6 +90,16 @@ class Config {
   /// The keys of the map this Config views, in the order of the defaults.
   std::vector<std::string> Keys() const;
 
+  /// Every value below this view (not the maps), as dotted paths relative to it, depth first
+  /// in the order of the defaults.
+  std::vector<std::string> LeafPaths() const;
+
+  /// "a number", "an integer", "a bool", "a string", "a sequence of numbers" or "a map".
+  std::string_view TypeOf(std::string_view path) const;
+
+  /// The value at `path` as ToYaml writes it (`1.15`, `[1.0, 2.0]`, `garage`).
+  std::string ValueText(std::string_view path) const;
+
   /// Where the value at `path` came from: `defaults`, `FILE:LINE`, or `--set k=v`.
   std::string Where(std::string_view path) const;
 
@@ -104,6 +118,7 @@ class Config {
   Config(std::shared_ptr<const Node> node, std::string prefix);
 
   const Node& Lookup(std::string_view path, const char* getter) const;
+  void Merge(std::string_view yaml_text, std::string_view source_name, bool empty_ok);
 
   // A map node, never modified in place (overlays build a new tree), so copies and Sub views
   // can share it; a Sub view aliases into its parent's tree.

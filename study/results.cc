@@ -1,5 +1,6 @@
 #include "spinner/study/results.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -60,8 +61,13 @@ Results::Results(Results&&) noexcept = default;
 Results& Results::operator=(Results&&) noexcept = default;
 Results::~Results() = default;
 
-Json& Results::Slot(std::string_view path) {
-  const std::vector<std::string> parts = SplitPath(path);
+Json& Results::Slot(std::string_view path) { return Slot(SplitPath(path), path); }
+
+Json& Results::Slot(const std::vector<std::string>& parts, std::string_view path) {
+  if (parts.empty() || std::any_of(parts.begin(), parts.end(),
+                                   [](const std::string& p) { return p.empty(); })) {
+    throw std::logic_error("malformed results key '" + std::string(path) + "'");
+  }
   if (parts.front() == "study" || parts.front() == "seed") {
     throw std::logic_error("results key '" + parts.front() + "' is reserved (given to Write)");
   }
@@ -109,6 +115,19 @@ void Results::Set(std::string_view path, const std::vector<std::string>& values)
 }
 
 void Results::Set(std::string_view path, const Results& object) { Put(path, *object.json_); }
+
+void Results::SetNull(std::string_view path) { Put(path, nullptr); }
+
+void Results::SetAt(const std::vector<std::string>& keys, double value) {
+  std::string shown;
+  for (const std::string& k : keys) shown += (shown.empty() ? "" : ".") + k;
+  RequireFinite(shown, value);
+  Json& slot = Slot(keys, shown);
+  if (slot.is_object() && !slot.empty()) {
+    throw std::logic_error("results key '" + shown + "' already holds an object");
+  }
+  slot = value;
+}
 
 void Results::Append(std::string_view path, double value) {
   if (!std::isfinite(value)) {

@@ -84,6 +84,12 @@ class Results {
   void Set(std::string_view path, const std::vector<std::string>& values);
   /// A nested object: the keys of `object` under `path`.
   void Set(std::string_view path, const Results& object);
+  /// JSON null: a figure that does not apply to this run (a ratio without a meaningful
+  /// denominator, a goal that a shortened run cannot assess).
+  void SetNull(std::string_view path);
+  /// `value` at the object path `keys`, each taken literally (keys that hold dots: "0.1",
+  /// "spinning_9.3").
+  void SetAt(const std::vector<std::string>& keys, double value);
 
   /// Appends to the array at `path`, creating it if needed.
   void Append(std::string_view path, double value);
@@ -113,6 +119,7 @@ class Results {
   void Put(std::string_view path, nlohmann::ordered_json value);
   void AppendJson(std::string_view path, nlohmann::ordered_json value);
   nlohmann::ordered_json& Slot(std::string_view path);
+  nlohmann::ordered_json& Slot(const std::vector<std::string>& parts, std::string_view path);
 
   std::unique_ptr<nlohmann::ordered_json> json_;
 };

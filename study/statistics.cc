@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "spinner/study/results.h"
 
@@ -22,16 +23,22 @@ double Percentile(std::vector<double> v, double q) {
 }
 
 void SetSolveTimeStats(Results* results, std::string_view prefix, const std::vector<double>& ms,
-                       double budget_ms) {
+                       double period_ms) {
   const std::string p(prefix);
-  results->Set(p + "_solve_ms.median", Percentile(ms, 0.5));
-  results->Set(p + "_solve_ms.p99", Percentile(ms, 0.99));
-  results->Set(p + "_solve_ms.max", Percentile(ms, 1.0));
+  for (const auto& [key, q] : {std::pair<const char*, double>{"median", 0.5}, {"p99", 0.99}, {"max", 1.0}}) {
+    if (ms.empty()) {
+      results->SetNull(p + "_solve_ms." + key);  // no solve: no figure
+    } else {
+      results->Set(p + "_solve_ms." + key, Percentile(ms, q));
+    }
+  }
   results->Set(p + "_solve_ms.solves", static_cast<double>(ms.size()));
-  results->Set(p + "_over_budget",
-               static_cast<double>(std::count_if(ms.begin(), ms.end(),
-                                                 [budget_ms](double t) { return t > budget_ms; })));
-  results->Set(p + "_budget_ms", budget_ms);
+  const double over = static_cast<double>(
+      std::count_if(ms.begin(), ms.end(), [period_ms](double t) { return t > period_ms; }));
+  results->Set(p + "_over_budget", over);
+  results->Set(p + "_budget_ms", period_ms);
+  results->Set(p + "_over_period", over);
+  results->Set(p + "_period_ms", period_ms);
 }
 
 }  // namespace spinner::study

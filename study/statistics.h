@@ -14,9 +14,13 @@ class Results;
 /// [0, 1] or NaN.
 double Percentile(std::vector<double> values, double q);
 
-/// Sets `<prefix>_solve_ms` {median, p99, max, solves} of the solve times `ms` (ms), and
-/// `<prefix>_over_budget` (how many exceeded `budget_ms`) and `<prefix>_budget_ms`.
+/// Sets `<prefix>_solve_ms` {median, p99, max, solves} of the solve times `ms` (ms; null for
+/// an empty sample), and the
+/// real-time figures against the controller's period `period_ms`: `<prefix>_over_period`, how
+/// many solves took longer than one period (what a flight on hardware, where a late solve is a
+/// lost one, would have lost), and `<prefix>_period_ms`. `<prefix>_over_budget` and
+/// `<prefix>_budget_ms` hold the same count and period under their earlier names.
 void SetSolveTimeStats(Results* results, std::string_view prefix, const std::vector<double>& ms,
-                       double budget_ms);
+                       double period_ms);
 
 }  // namespace spinner::study

@@ -7,6 +7,8 @@
 #include <system_error>
 #include <utility>
 
+#include <unistd.h>
+
 #include "spinner/study/suggest.h"
 
 namespace spinner::study {
@@ -150,8 +152,40 @@ StudyOptions StudyOptions::Parse(int argc, const char* const* argv, const StudyS
   return options;
 }
 
-std::string StudyOptions::Usage(const StudySpec& spec) {
+namespace {
+
+// "--set spinner.airframe.mass_kg=1.15", "--set x=[1.0, 2.0]": examples on real keys.
+std::string SetExamples(const StudySpec& spec) {
+  std::string number, numbers;
+  try {
+    const Config defaults = Config::FromDefaults(spec.defaults_yaml);
+    for (const std::string& path : defaults.LeafPaths()) {
+      const std::string_view type = defaults.TypeOf(path);
+      if (number.empty() && type == "a number") number = path + "=" + defaults.ValueText(path);
+      if (numbers.empty() && type == "a sequence of numbers") {
+        numbers = path + "=" + defaults.ValueText(path);
+      }
+    }
+  } catch (const std::logic_error&) {
+    // Bad defaults: Parse reports them; the help text does without examples.
+  }
+  if (number.empty()) return "";
+  std::string text = "e.g. --set " + number;
+  if (!numbers.empty()) {
+    std::string compact;  // "[1.0, 2.0]" -> "[1.0,2.0]": one shell word
+    for (const char c : numbers) {
+      if (c != ' ') compact += c;
+    }
+    text += "\n                      or --set " + compact;
+  }
+  return text;
+}
+
+}  // namespace
+
+std::string StudyOptions::Usage(const StudySpec& spec, const std::vector<Archive::Entry>& checks) {
   const std::string program = "spinner-" + spec.name;
+  const std::string examples = SetExamples(spec);
   std::string text =
       "usage: " + program +
       " [--config FILE.yaml] [--set key.path=value]... [--seed N] [--out DIR] [--quiet]\n\n";
@@ -159,8 +193,9 @@ std::string StudyOptions::Usage(const StudySpec& spec) {
   text +=
       "options:\n"
       "  --config FILE.yaml  overlay a YAML file on the defaults (repeatable, in order)\n"
-      "  --set KEY=VALUE     overlay one value, e.g. --set plant.mass=1.2 or --set x=[1,2,3];\n"
-      "                      repeatable; applied after all --config files, in order\n"
+      "  --set KEY=VALUE     overlay one value (a key of the defaults below)" +
+      (examples.empty() ? std::string() : ";\n                      " + examples) +
+      "\n                      repeatable; applied after all --config files, in order\n"
       "  --seed N            random seed, unsigned 64-bit integer (default 1)\n"
       "  --out DIR           output directory (default out/" + spec.name + ")\n"
       "  --quiet             no progress bar\n"
@@ -176,6 +211,10 @@ std::string StudyOptions::Usage(const StudySpec& spec) {
     line.clear();
   }
   if (!line.empty()) text += "  " + line + "\n";
+  if (!checks.empty()) {
+    text += "\nchecks (every key is checked, whether the chosen options use it or not):\n";
+    for (const Archive::Entry& entry : checks) text += "  " + entry.key + ": " + entry.what + "\n";
+  }
   return text;
 }
 
@@ -188,6 +227,30 @@ const std::filesystem::path& StudyOptions::EnsureOutDir() const {
   }
   if (!std::filesystem::is_directory(out_dir_, ec)) {
     throw UsageError("output directory '" + out_dir_.string() + "' is not a directory");
+  }
+  return out_dir_;
+}
+
+const std::filesystem::path& StudyOptions::PrepareOutDir() const {
+  EnsureOutDir();
+  const std::filesystem::path probe =
+      out_dir_ / (".spinner-write-check." + std::to_string(static_cast<long>(::getpid())));
+  {
+    std::ofstream out(probe, std::ios::binary | std::ios::trunc);
+    out << "x";
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      std::filesystem::remove(probe, ec);
+      throw UsageError("--out " + out_dir_.string() + ": cannot write into the output directory");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::remove(probe, ec);
+  std::filesystem::remove(out_dir_ / "results.json", ec);
+  if (ec) {
+    throw UsageError("--out " + out_dir_.string() + ": cannot remove the results.json of an earlier run: " +
+                     ec.message());
   }
   return out_dir_;
 }
@@ -209,10 +272,10 @@ void WriteEffectiveConfig(const StudyOptions& options) {
   if (!out) throw std::runtime_error("cannot write '" + file.string() + "'");
 }
 
-}  // namespace
-
-int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
-             const std::function<int(const StudyOptions&)>& body) {
+// Parse, --help, the schema's checks, the output directory, effective_config.yaml, the body.
+int Main(int argc, const char* const* argv, const StudySpec& spec,
+         const std::function<void(Archive*)>& schema,
+         const std::function<int(const StudyOptions&)>& body) {
   const std::string program = "spinner-" + spec.name;
   const auto report = [&program](const char* kind, const std::string& message) {
     std::cerr << program << ": " << kind << ": " << OneLine(message) << std::endl;
@@ -220,10 +283,21 @@ int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
   try {
     const StudyOptions options = StudyOptions::Parse(argc, argv, spec);
     if (options.help_requested()) {
-      std::cout << StudyOptions::Usage(spec) << std::flush;
+      std::vector<Archive::Entry> checks;
+      if (schema) {
+        Archive archive(options.config());  // the defaults
+        schema(&archive);
+        checks = archive.entries();
+      }
+      std::cout << StudyOptions::Usage(spec, checks) << std::flush;
       return 0;
     }
-    options.EnsureOutDir();
+    if (schema) {
+      Archive archive(options.config());
+      schema(&archive);
+      archive.Finish();
+    }
+    options.PrepareOutDir();
     WriteEffectiveConfig(options);
     return body(options);
   } catch (const UsageError& e) {
@@ -240,5 +314,27 @@ int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
     return 1;
   }
 }
+
+}  // namespace
+
+int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
+             const std::function<int(const StudyOptions&)>& body) {
+  return Main(argc, argv, spec, nullptr, body);
+}
+
+namespace internal {
+
+int RunStudyWithSchema(int argc, const char* const* argv, const StudySpec& spec,
+                       const std::function<void(Archive*)>& schema,
+                       const std::function<void(const StudyOptions&, Results*)>& body) {
+  return Main(argc, argv, spec, schema, [&](const StudyOptions& options) {
+    Results results;
+    body(options, &results);
+    results.Write(options.out_dir(), options.name(), options.seed());
+    return 0;
+  });
+}
+
+}  // namespace internal
 
 }  // namespace spinner::study

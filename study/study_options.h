@@ -25,11 +25,24 @@
 ///     });
 ///   }
 ///
-/// It parses; on --help prints Usage() to stdout and returns 0; creates the output directory and
-/// writes `effective_config.yaml` (the merged configuration and the seed) into it; runs the body
-/// and returns its status. A UsageError or ConfigError -- from parsing or from the body -- prints
+/// It parses; on --help prints Usage() to stdout and returns 0; creates the output directory,
+/// checks that it can write there (before anything runs) and removes a results.json an earlier
+/// run left in it (so that a failed run never leaves one that claims success); writes
+/// `effective_config.yaml` (the merged configuration and the seed) into it; runs the body and
+/// returns its status. A UsageError or ConfigError -- from parsing or from the body -- prints
 /// `spinner-<name>: error: <message>` on stderr and returns 2; any other std::exception from the
 /// body prints `spinner-<name>: failed: <message>` and returns 1.
+///
+/// A study with a config struct (archive.h) hands RunStudy the struct's type and a body that
+/// fills the results:
+///
+///   void Run(const StudyOptions& options, const TrackConfig& config, Results* results);
+///   int main(int argc, char** argv) { return RunStudy(argc, argv, Spec(), Run); }
+///
+/// Then, before the output directory is touched, every key of the configuration is read and
+/// checked by TrackConfig::Serialize (used by the chosen options or not); --help lists each
+/// key's range after the defaults; and results.json is written (atomically) only when the body
+/// returns.
 
 #include <cstdint>
 #include <filesystem>
@@ -38,7 +51,9 @@
 #include <string>
 #include <vector>
 
+#include "spinner/study/archive.h"
 #include "spinner/study/config.h"
+#include "spinner/study/results.h"
 
 namespace spinner::study {
 
@@ -62,8 +77,11 @@ class StudyOptions {
   /// @throws UsageError, ConfigError
   static StudyOptions Parse(int argc, const char* const* argv, const StudySpec& spec);
 
-  /// The --help text: synopsis, description, options, and the defaults YAML verbatim.
-  static std::string Usage(const StudySpec& spec);
+  /// The --help text: synopsis, description, options (with an example of --set on a key of
+  /// the defaults), the defaults YAML verbatim, and -- given a schema's entries -- the checks of
+  /// every key.
+  static std::string Usage(const StudySpec& spec,
+                           const std::vector<Archive::Entry>& checks = {});
 
   const std::string& name() const { return name_; }
   const Config& config() const { return config_; }
@@ -77,6 +95,10 @@ class StudyOptions {
   /// Creates out_dir() (and parents) if needed and returns it.
   /// @throws UsageError if it cannot be created.
   const std::filesystem::path& EnsureOutDir() const;
+
+  /// EnsureOutDir(), then checks that a file can be written there and removes the
+  /// results.json of an earlier run. @throws UsageError naming --out and the reason.
+  const std::filesystem::path& PrepareOutDir() const;
 
  private:
   StudyOptions() = default;
@@ -93,5 +115,23 @@ class StudyOptions {
 /// The main() of a study; see the file comment. Returns the process exit status.
 int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
              const std::function<int(const StudyOptions&)>& body);
+
+namespace internal {
+int RunStudyWithSchema(int argc, const char* const* argv, const StudySpec& spec,
+                       const std::function<void(Archive*)>& schema,
+                       const std::function<void(const StudyOptions&, Results*)>& body);
+}  // namespace internal
+
+/// The main() of a study whose configuration is T (T::Serialize(Archive*)); see the file comment.
+template <class T>
+int RunStudy(int argc, const char* const* argv, const StudySpec& spec,
+             void (*body)(const StudyOptions&, const T&, Results*)) {
+  T config{};
+  return internal::RunStudyWithSchema(
+      argc, argv, spec, [&config](Archive* archive) { config.Serialize(archive); },
+      [&config, body](const StudyOptions& options, Results* results) {
+        body(options, config, results);
+      });
+}
 
 }  // namespace spinner::study

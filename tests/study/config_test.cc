@@ -222,6 +222,52 @@ TEST(ConfigTest, FileProblems) {
   EXPECT_DOUBLE_EQ(c.GetDouble("plant.mass"), 1.15);
 }
 
+TEST(ConfigTest, ADirectoryOrAnEmptyFileIsNotAConfigFile) {
+  const TempDir dir;
+  Config c = Defaults();
+  EXPECT_EQ(ConfigErrorOf([&] { c.MergeFile(dir.path()); }),
+            "cannot read config file '" + dir.path().string() + "': it is a directory");
+  const auto empty = dir.Write("empty.yaml", "");
+  EXPECT_EQ(ConfigErrorOf([&] { c.MergeFile(empty); }),
+            empty.string() + ": the config file holds no keys (it is empty or only comments)");
+  const auto comments = dir.Write("comments.yaml", "# nothing here\n\n");
+  EXPECT_EQ(ConfigErrorOf([&] { c.MergeFile(comments); }),
+            comments.string() + ": the config file holds no keys (it is empty or only comments)");
+}
+
+TEST(ConfigTest, AKeyGivenTwiceInOneFileNamesBothPlaces) {
+  Config c = Defaults();
+  EXPECT_EQ(ConfigErrorOf([&] { c.MergeYaml("trials: 4\ntrials: 5\n", "f.yaml"); }),
+            "f.yaml:2: config key 'trials' is given twice (also at f.yaml:1)");
+  EXPECT_EQ(ConfigErrorOf([&] { c.MergeYaml("plant:\n  mass: 1\nplant.mass: 2\n", "f.yaml"); }),
+            "f.yaml:3: config key 'plant.mass' is given twice (also at f.yaml:2)");
+  EXPECT_EQ(ConfigErrorOf([&] {
+              c.MergeYaml("plant:\n  mass: 1\nverbose: true\nplant:\n  mass: 2\n", "f.yaml");
+            }),
+            "f.yaml:5: config key 'plant.mass' is given twice (also at f.yaml:2)");
+  EXPECT_EQ(c.GetInt("trials"), 3);  // all-or-nothing
+  // Across sources the later one wins, as documented.
+  c.MergeYaml("trials: 4\n", "a.yaml");
+  c.MergeYaml("trials: 5\n", "b.yaml");
+  EXPECT_EQ(c.GetInt("trials"), 5);
+}
+
+TEST(ConfigTest, LeafPathsTypesAndValueTexts) {
+  const Config c = Defaults();
+  const std::vector<std::string> leaves = c.LeafPaths();
+  EXPECT_EQ(leaves, (std::vector<std::string>{"plant.mass", "plant.inertia", "plant.motor.tau",
+                                              "plant.motor.count", "scenario", "trials", "verbose",
+                                              "dt"}));
+  EXPECT_EQ(c.Sub("plant.motor").LeafPaths(), (std::vector<std::string>{"tau", "count"}));
+  EXPECT_EQ(c.TypeOf("plant.mass"), "a number");
+  EXPECT_EQ(c.TypeOf("plant.inertia"), "a sequence of numbers");
+  EXPECT_EQ(c.TypeOf("plant"), "a map");
+  EXPECT_EQ(c.ValueText("plant.mass"), "1.15");
+  EXPECT_EQ(c.ValueText("plant.inertia"), "[0.00559, 0.00577, 0.00605]");
+  EXPECT_EQ(c.ValueText("scenario"), "garage");
+  EXPECT_EQ(c.ValueText("trials"), "3");
+}
+
 TEST(ConfigTest, SubIsAViewWithFullPaths) {
   Config c = Defaults();
   const Config plant = c.Sub("plant");

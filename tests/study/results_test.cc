@@ -214,5 +214,18 @@ TEST(ResultsTest, CopiesAreIndependentAndWriteErrorsNameTheFile) {
   EXPECT_NE(error.find("plain_file"), std::string::npos) << error;
 }
 
+TEST(ResultsTest, NullForAFigureThatDoesNotApplyAndLiteralKeys) {
+  Results r;
+  r.SetNull("drift_pct");
+  r.SetAt({"sphere_coverage", "spinning_9.3", "0.1"}, 0.25);
+  r.SetAt({"sphere_coverage", "spinning_9.3", "1"}, 0.5);
+  EXPECT_TRUE(r.json().at("drift_pct").is_null());
+  EXPECT_DOUBLE_EQ(r.json().at("sphere_coverage").at("spinning_9.3").at("0.1").get<double>(), 0.25);
+  EXPECT_EQ(r.json().at("sphere_coverage").at("spinning_9.3").size(), 2u);
+  EXPECT_THROW(r.SetAt({"x", ""}, 1.0), std::logic_error);
+  EXPECT_THROW(r.SetAt({"x"}, NAN), std::invalid_argument);
+  EXPECT_THROW(r.SetAt({"sphere_coverage"}, 1.0), std::logic_error);
+}
+
 }  // namespace
 }  // namespace spinner::examples

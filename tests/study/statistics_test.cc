@@ -34,6 +34,17 @@ TEST(StatisticsTest, SolveTimeStatsCountTheSolvesOverBudget) {
   EXPECT_DOUBLE_EQ(j.at("nmpc_solve_ms").at("solves").get<double>(), 5.0);
   EXPECT_DOUBLE_EQ(j.at("nmpc_over_budget").get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(j.at("nmpc_budget_ms").get<double>(), 10.0);
+  // The real-time figure: solves longer than one control period.
+  EXPECT_DOUBLE_EQ(j.at("nmpc_over_period").get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(j.at("nmpc_period_ms").get<double>(), 10.0);
+}
+
+TEST(StatisticsTest, NoSolvesGiveNoSolveTimes) {
+  Results r;
+  SetSolveTimeStats(&r, "nmpc", {}, 10.0);
+  EXPECT_TRUE(r.json().at("nmpc_solve_ms").at("median").is_null());
+  EXPECT_DOUBLE_EQ(r.json().at("nmpc_solve_ms").at("solves").get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(r.json().at("nmpc_over_period").get<double>(), 0.0);
 }
 
 }  // namespace

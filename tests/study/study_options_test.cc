@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -229,6 +230,104 @@ TEST(RunStudyTest, HelpPrintsUsageAndStatus0) {
   EXPECT_FALSE(run.body_ran);
   EXPECT_EQ(run.out, StudyOptions::Usage(Spec()));
   EXPECT_EQ(run.err, "");
+}
+
+TEST(RunStudyTest, AnOutputDirectoryThatCannotBeWrittenIsStatus2BeforeTheRun) {
+  const RunOutcome proc = RunWith({"--out", "/proc/self"}, [](const StudyOptions&) { return 0; });
+  EXPECT_EQ(proc.status, 2);
+  EXPECT_FALSE(proc.body_ran);
+  EXPECT_EQ(proc.err, "spinner-hover: error: --out /proc/self: cannot write into the output "
+                      "directory (see --help)\n");
+}
+
+TEST(RunStudyTest, AFailedRunLeavesNoResultsJsonOfAnEarlierRun) {
+  const TempDir dir;
+  const auto out = dir.path() / "out";
+  std::filesystem::create_directories(out);
+  std::ofstream(out / "results.json") << "{\"study\": \"hover\", \"old\": true}\n";
+  const RunOutcome run = RunWith({"--out", out.string()}, [](const StudyOptions&) -> int {
+    throw std::runtime_error("diverged");
+  });
+  EXPECT_EQ(run.status, 1);
+  EXPECT_FALSE(std::filesystem::exists(out / "results.json"));
+  EXPECT_TRUE(std::filesystem::exists(out / "effective_config.yaml"));
+}
+
+TEST(StudyOptionsTest, HelpExamplesNameRealKeys) {
+  const std::string usage = StudyOptions::Usage(Spec());
+  EXPECT_NE(usage.find("e.g. --set plant.mass=1.15"), std::string::npos) << usage;
+  EXPECT_EQ(usage.find("plant.mass=1.2"), std::string::npos) << usage;
+  StudySpec spec = Spec();
+  spec.defaults_yaml += "start_m: [0.0, 1.0]\n";
+  EXPECT_NE(StudyOptions::Usage(spec).find("or --set start_m=[0.0,1.0]"), std::string::npos)
+      << StudyOptions::Usage(spec);
+}
+
+// A study with a config struct: every key checked before the output directory is touched,
+// results.json only from a body that returned, the ranges in --help.
+struct HoverConfig {
+  double mass = 0, duration = 0;
+  int plate_mm = 0;
+  std::string label;
+  void Serialize(Archive* a) {
+    a->Visit("plant.mass", &mass, Positive(10.0));
+    a->Visit("plant.plate_mm", &plate_mm, Between(10, 50));
+    a->Visit("duration", &duration, Positive(100.0));
+    a->Visit("label", &label, OneOf({"run", "test"}));
+  }
+};
+
+double g_mass = 0;
+void HoverBody(const StudyOptions&, const HoverConfig& c, Results* results) {
+  g_mass = c.mass;
+  results->Set("mass", c.mass);
+}
+void ThrowingBody(const StudyOptions&, const HoverConfig&, Results* results) {
+  results->Set("mass", 1.0);
+  throw std::runtime_error("diverged");
+}
+
+int RunSchema(std::vector<std::string> args,
+              void (*body)(const StudyOptions&, const HoverConfig&, Results*),
+              std::string* err = nullptr, std::string* out = nullptr) {
+  args.insert(args.begin(), "spinner-hover");
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  ::testing::internal::CaptureStdout();
+  ::testing::internal::CaptureStderr();
+  const int status = RunStudy(static_cast<int>(argv.size()), argv.data(), Spec(), body);
+  const std::string e = ::testing::internal::GetCapturedStderr();
+  const std::string o = ::testing::internal::GetCapturedStdout();
+  if (err != nullptr) *err = e;
+  if (out != nullptr) *out = o;
+  return status;
+}
+
+TEST(RunStudyTest, WithAConfigStructEveryKeyIsCheckedAndResultsAreWrittenAtTheEnd) {
+  const TempDir dir;
+  const auto out = dir.path() / "out";
+  g_mass = 0;
+  ASSERT_EQ(RunSchema({"--out", out.string(), "--set", "plant.mass=2"}, HoverBody), 0);
+  EXPECT_EQ(g_mass, 2.0);
+  EXPECT_NE(ReadFile(out / "results.json").find("\"mass\": 2.0"), std::string::npos);
+
+  std::string err;
+  const auto bad = dir.path() / "bad";
+  EXPECT_EQ(RunSchema({"--out", bad.string(), "--set", "plant.plate_mm=60"}, HoverBody, &err), 2);
+  EXPECT_EQ(err, "spinner-hover: error: --set plant.plate_mm=60: invalid value for config key "
+                 "'plant.plate_mm': must be in [10, 50], got 60\n");
+  EXPECT_FALSE(std::filesystem::exists(bad)) << "nothing is written for a bad configuration";
+
+  EXPECT_EQ(RunSchema({"--out", out.string()}, ThrowingBody, &err), 1);
+  EXPECT_FALSE(std::filesystem::exists(out / "results.json"));
+
+  std::string help;
+  EXPECT_EQ(RunSchema({"--help"}, HoverBody, nullptr, &help), 0);
+  EXPECT_NE(help.find("checks (every key is checked, whether the chosen options use it or not):\n"
+                      "  plant.mass: a number in (0, 10]\n"
+                      "  plant.plate_mm: an integer in [10, 50]\n"),
+            std::string::npos)
+      << help;
 }
 
 }  // namespace
