@@ -10,19 +10,18 @@
 //
 // results.json: max_abs_error_vs_analytic (open loop, position, m),
 // settling_time_s and overshoot (closed loop, 2% band around the set point).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
+#include "examples/support/step_response.h"
 #include "spinner/diagrams/diagram_builder.h"
 #include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
 #include "spinner/diagrams/simulator/simulator.h"
-#include "spinner/study/config_values.h"
-#include "spinner/study/csv_writer.h"
-#include "spinner/study/progress_bar.h"
-#include "spinner/study/results.h"
-#include "examples/support/step_response.h"
-#include "spinner/study/study_options.h"
 #include "spinner/physics/mass_spring_damper.h"
+#include "spinner/study/csv_table.h"
+#include "spinner/study/progress_bar.h"
+#include "spinner/study/study_options.h"
 #include "spinner/systems/primitives/adder.h"
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/systems/primitives/gain.h"
@@ -32,7 +31,8 @@
 namespace spinner {
 namespace {
 
-using study::Config;
+using study::Between;
+using study::NonNegative;
 using study::Positive;
 using systems::DiagramBuilder;
 using systems::Simulator;
@@ -60,39 +60,41 @@ closed_loop:
   settling_band: 0.02
 )"};
 
-double NonNegative(const study::Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v >= 0.0)) c.ThrowInvalid(key, "must be >= 0");
-  return v;
+// A run of `t_end_s` in steps of `step_s`: at least ten steps, at most ten million (the log
+// keeps every one).
+void VisitRun(study::Archive* a, const std::string& run, double* t_end_s, double* step_s) {
+  a->Visit(run + ".t_end_s", t_end_s, Positive(1e3));
+  a->Visit(run + ".step_s", step_s, Positive(0.1));
+  a->Require({run + ".step_s", run + ".t_end_s"}, *step_s <= *t_end_s / 10 && *t_end_s / *step_s <= 1e7,
+             "a run takes 10 to 1e7 steps: " + run + ".step_s must be in [" + run + ".t_end_s / 1e7, " +
+                 run + ".t_end_s / 10]");
 }
 
-physics::MassSpringDamperParams PlantParams(const study::Config& c) {
-  physics::MassSpringDamperParams p;
-  p.mass_kg = study::Positive(c, "plant.mass_kg");
-  p.stiffness_n_m = NonNegative(c, "plant.stiffness_n_m");
-  p.damping_n_s_m = NonNegative(c, "plant.damping_n_s_m");
-  return p;
-}
+struct OscillatorConfig {
+  physics::MassSpringDamperParams plant;
+  double open_t_end_s = 0, open_step_s = 0;
+  double closed_t_end_s = 0, closed_step_s = 0, period_s = 0, kp = 0, kd = 0, setpoint_m = 0, band = 0;
 
-void WriteLog(const std::filesystem::path& file, const systems::VectorLogRecord& log,
-              const std::vector<std::string>& columns,
-              const std::function<std::vector<double>(double, const Eigen::VectorXd&)>& row) {
-  study::CsvWriter csv(file, columns);
-  for (int k = 0; k < log.num_samples(); ++k) csv.AddRow(row(log.time(k), log.value(k)));
-  csv.Close();
-}
+  void Serialize(study::Archive* a) {
+    a->Visit("plant.mass_kg", &plant.mass_kg, Positive(1e3));
+    a->Visit("plant.stiffness_n_m", &plant.stiffness_n_m, NonNegative(1e6));
+    a->Visit("plant.damping_n_s_m", &plant.damping_n_s_m, NonNegative(1e4));
+    a->Visit("open_loop.x0_m", &plant.x0_m, Between(-1e3, 1e3));
+    a->Visit("open_loop.v0_m_s", &plant.v0_m_s, Between(-1e3, 1e3));
+    VisitRun(a, "open_loop", &open_t_end_s, &open_step_s);
+    VisitRun(a, "closed_loop", &closed_t_end_s, &closed_step_s);
+    a->Visit("closed_loop.control_period_s", &period_s, Positive(1.0));
+    a->Visit("closed_loop.kp_n_m", &kp, NonNegative(1e6));
+    a->Visit("closed_loop.kd_n_s_m", &kd, NonNegative(1e4));
+    a->Visit("closed_loop.setpoint_m", &setpoint_m, Between(-1e3, 1e3));
+    a->Visit("closed_loop.settling_band", &band, study::Above(0.0, 1.0));
+  }
+};
 
-int Run(const study::StudyOptions& options) {
-  const study::Config& config = options.config();
-  study::Results results;
-
+void Run(const study::StudyOptions& options, const OscillatorConfig& c, study::Results* results) {
   // --- Open loop: the free response against the closed form. -------------------------
-  physics::MassSpringDamperParams free = PlantParams(config);
-  free.x0_m = config.GetDouble("open_loop.x0_m");
-  free.v0_m_s = config.GetDouble("open_loop.v0_m_s");
-  const double t_open = study::Positive(config, "open_loop.t_end_s");
   DiagramBuilder open_builder;
-  auto* plant = open_builder.AddNamedSystem<physics::MassSpringDamper>("plant", free);
+  auto* plant = open_builder.AddNamedSystem<physics::MassSpringDamper>("plant", c.plant);
   auto* zero = open_builder.AddNamedSystem<systems::Constant>("no_force", Eigen::VectorXd::Zero(1));
   auto* open_log = open_builder.AddNamedSystem<systems::VectorLog>("log", 2);
   open_builder.Connect(zero->get_output_port(0), plant->get_input_port(0));
@@ -100,46 +102,48 @@ int Run(const study::StudyOptions& options) {
   auto open_loop = open_builder.Build();
 
   Simulator open_sim(*open_loop);
-  open_sim.ResetIntegrator<systems::RungeKutta4Integrator>(study::Positive(config, "open_loop.step_s"));
-  study::ProgressBar open_bar("open loop", t_open, !options.quiet());
-  open_sim.set_monitor([&](const systems::Context& c) { open_bar.Update(c.get_time()); });
+  open_sim.ResetIntegrator<systems::RungeKutta4Integrator>(c.open_step_s);
+  study::ProgressBar open_bar("open loop", c.open_t_end_s, !options.quiet());
+  open_sim.set_monitor([&](const systems::Context& context) { open_bar.Update(context.get_time()); });
   const auto wall0 = std::chrono::steady_clock::now();
-  open_sim.AdvanceTo(t_open);
+  open_sim.AdvanceTo(c.open_t_end_s);
   open_bar.Finish();
   const double open_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   const auto& log = open_log->GetLog(open_loop->GetSubsystemContext(*open_log, open_sim.get_context()));
-  double max_error = 0.0;
+  std::vector<double> t, x, v, exact, error;
   for (int k = 0; k < log.num_samples(); ++k) {
-    max_error = std::max(max_error, std::abs(log.value(k)[0] - plant->CalcFreeResponse(log.time(k))[0]));
+    t.push_back(log.time(k));
+    x.push_back(log.value(k)[0]);
+    v.push_back(log.value(k)[1]);
+    exact.push_back(plant->CalcFreeResponse(log.time(k))[0]);
+    error.push_back(std::abs(x.back() - exact.back()));
   }
-  WriteLog(options.out_dir() / "open_loop.csv", log, {"t", "x_m", "v_m_s", "x_analytic_m", "abs_error_m"},
-           [&](double t, const Eigen::VectorXd& x) {
-             const double exact = plant->CalcFreeResponse(t)[0];
-             return std::vector<double>{t, x[0], x[1], exact, std::abs(x[0] - exact)};
-           });
-  results.Set("max_abs_error_vs_analytic", max_error);
-  results.Set("open_loop.samples", log.num_samples());
-  results.Set("open_loop.steps", open_sim.get_statistics().steps);
-  results.Set("open_loop.rhs_evals", open_sim.get_integrator().statistics().rhs_evals);
-  results.Set("open_loop.wall_s", open_wall);
+  study::CsvTable open_csv;
+  open_csv.Add("t", t);
+  open_csv.Add("x_m", x);
+  open_csv.Add("v_m_s", v);
+  open_csv.Add("x_analytic_m", exact);
+  open_csv.Add("abs_error_m", error);
+  open_csv.Write(options.out_dir() / "open_loop.csv");
+  results->Set("max_abs_error_vs_analytic", error.empty() ? 0.0 : *std::max_element(error.begin(), error.end()));
+  results->Set("open_loop.samples", log.num_samples());
+  results->Set("open_loop.steps", open_sim.get_statistics().steps);
+  results->Set("open_loop.rhs_evals", open_sim.get_integrator().statistics().rhs_evals);
+  results->Set("open_loop.wall_s", open_wall);
 
   // --- Closed loop: a PD controller sampled at 100 Hz through a zero-order hold. -----
-  physics::MassSpringDamperParams rest = PlantParams(config);
-  const double kp = NonNegative(config, "closed_loop.kp_n_m");
-  const double kd = NonNegative(config, "closed_loop.kd_n_s_m");
-  const double r = config.GetDouble("closed_loop.setpoint_m");
-  const double t_closed = study::Positive(config, "closed_loop.t_end_s");
-  const double period = study::Positive(config, "closed_loop.control_period_s");
+  physics::MassSpringDamperParams rest = c.plant;
+  rest.x0_m = rest.v0_m_s = 0.0;
   Eigen::MatrixXd pd(1, 2);
-  pd << -kp, -kd;
+  pd << -c.kp, -c.kd;
 
   DiagramBuilder builder;
   auto* body = builder.AddNamedSystem<physics::MassSpringDamper>("plant", rest);
-  auto* hold = builder.AddNamedSystem<systems::ZeroOrderHold>("sampler", period, 2);
+  auto* hold = builder.AddNamedSystem<systems::ZeroOrderHold>("sampler", c.period_s, 2);
   auto* gains = builder.AddNamedSystem<systems::Gain>("pd", pd);
   auto* feedforward = builder.AddNamedSystem<systems::Constant>(
-      "feedforward", Eigen::VectorXd::Constant(1, (rest.stiffness_n_m + kp) * r));
+      "feedforward", Eigen::VectorXd::Constant(1, (rest.stiffness_n_m + c.kp) * c.setpoint_m));
   auto* sum = builder.AddNamedSystem<systems::Adder>("sum", 2, 1);
   auto* closed_log = builder.AddNamedSystem<systems::VectorLog>("state_log", 2);
   auto* force_log_sink = builder.AddNamedSystem<systems::VectorLog>("force_log", 1);
@@ -153,61 +157,41 @@ int Run(const study::StudyOptions& options) {
   auto closed_loop = builder.Build();
 
   Simulator sim(*closed_loop);
-  sim.ResetIntegrator<systems::RungeKutta4Integrator>(study::Positive(config, "closed_loop.step_s"));
-  study::ProgressBar bar("closed loop", t_closed, !options.quiet());
-  sim.set_monitor([&](const systems::Context& c) { bar.Update(c.get_time()); });
-  sim.AdvanceTo(t_closed);
+  sim.ResetIntegrator<systems::RungeKutta4Integrator>(c.closed_step_s);
+  study::ProgressBar bar("closed loop", c.closed_t_end_s, !options.quiet());
+  sim.set_monitor([&](const systems::Context& context) { bar.Update(context.get_time()); });
+  sim.AdvanceTo(c.closed_t_end_s);
   bar.Finish();
 
-  const auto& state_log =
-      closed_log->GetLog(closed_loop->GetSubsystemContext(*closed_log, sim.get_context()));
+  const auto& state_log = closed_log->GetLog(closed_loop->GetSubsystemContext(*closed_log, sim.get_context()));
   const auto& force_log =
       force_log_sink->GetLog(closed_loop->GetSubsystemContext(*force_log_sink, sim.get_context()));
-  std::vector<double> t(static_cast<size_t>(state_log.num_samples())), x(t.size());
+  std::vector<double> tc, xc, vc, f;
   for (int k = 0; k < state_log.num_samples(); ++k) {
-    t[static_cast<size_t>(k)] = state_log.time(k);
-    x[static_cast<size_t>(k)] = state_log.value(k)[0];
+    tc.push_back(state_log.time(k));
+    xc.push_back(state_log.value(k)[0]);
+    vc.push_back(state_log.value(k)[1]);
+    f.push_back(force_log.value(k)[0]);
   }
-  const double band = study::Positive(config, "closed_loop.settling_band");
-  results.Set("settling_time_s", examples::SettlingTime(t, x, r, band));
-  results.Set("overshoot", examples::Overshoot(t, x, r));
-  results.Set("closed_loop.final_position_m", x.back());
-  results.Set("closed_loop.control_updates", sim.get_statistics().discrete_updates);
-  results.Set("closed_loop.steps", sim.get_statistics().steps);
-  {
-    study::CsvWriter csv(options.out_dir() / "closed_loop.csv", {"t", "x_m", "v_m_s", "f_n", "setpoint_m"});
-    for (int k = 0; k < state_log.num_samples(); ++k) {
-      csv.AddRow({state_log.time(k), state_log.value(k)[0], state_log.value(k)[1],
-                  force_log.value(k)[0], r});
-    }
-    csv.Close();
-  }
+  results->Set("settling_time_s", examples::SettlingTime(tc, xc, c.setpoint_m, c.band));
+  results->Set("overshoot", examples::Overshoot(tc, xc, c.setpoint_m));
+  results->Set("closed_loop.final_position_m", xc.back());
+  results->Set("closed_loop.control_updates", sim.get_statistics().discrete_updates);
+  results->Set("closed_loop.steps", sim.get_statistics().steps);
+  study::CsvTable closed_csv;
+  closed_csv.Add("t", tc);
+  closed_csv.Add("x_m", xc);
+  closed_csv.Add("v_m_s", vc);
+  closed_csv.Add("f_n", f);
+  closed_csv.AddConstant("setpoint_m", c.setpoint_m);
+  closed_csv.Write(options.out_dir() / "closed_loop.csv");
 
-  study::FigureSpec open_fig;
-  open_fig.file = "open_loop.png";
-  open_fig.csv = "open_loop.csv";
-  open_fig.y = {"x_m", "x_analytic_m"};
-  open_fig.title = "Open loop: RK4 against the closed form";
-  open_fig.ylabel = "position [m]";
-  results.AddFigure(open_fig);
-  study::FigureSpec err_fig;
-  err_fig.file = "open_loop_error.png";
-  err_fig.csv = "open_loop.csv";
-  err_fig.y = {"abs_error_m"};
-  err_fig.title = "Open loop: |x - x_analytic|";
-  err_fig.ylabel = "error [m]";
-  err_fig.logy = true;
-  results.AddFigure(err_fig);
-  study::FigureSpec closed_fig;
-  closed_fig.file = "closed_loop.png";
-  closed_fig.csv = "closed_loop.csv";
-  closed_fig.y = {"x_m", "setpoint_m"};
-  closed_fig.title = "Closed loop: PD at 100 Hz through a zero-order hold";
-  closed_fig.ylabel = "position [m]";
-  results.AddFigure(closed_fig);
-
-  results.Write(options.out_dir(), options.name(), options.seed());
-  return 0;
+  results->AddFigure({"open_loop.png", "open_loop.csv", "t", {"x_m", "x_analytic_m"},
+                      "Open loop: RK4 against the closed form", "", "position [m]"});
+  results->AddFigure({"open_loop_error.png", "open_loop.csv", "t", {"abs_error_m"},
+                      "Open loop: |x - x_analytic|", "", "error [m]", false, true});
+  results->AddFigure({"closed_loop.png", "closed_loop.csv", "t", {"x_m", "setpoint_m"},
+                      "Closed loop: PD at 100 Hz through a zero-order hold", "", "position [m]"});
 }
 
 }  // namespace

@@ -50,7 +50,8 @@ struct SetOption {
 
 }  // namespace
 
-StudyOptions StudyOptions::Parse(int argc, const char* const* argv, const StudySpec& spec) {
+StudyOptions StudyOptions::Parse(int argc, const char* const* argv, const StudySpec& spec,
+                                 std::filesystem::path* out_dir) {
   StudyOptions options;
   options.name_ = spec.name;
   options.out_dir_ = std::filesystem::path("out") / spec.name;
@@ -147,6 +148,7 @@ StudyOptions StudyOptions::Parse(int argc, const char* const* argv, const StudyS
 
   if (options.help_) return options;
   if (error) throw UsageError(*error);
+  if (out_dir != nullptr) *out_dir = options.out_dir_;
   for (const std::string& file : config_files) options.config_.MergeFile(file);
   for (const SetOption& set : sets) options.config_.Set(set.path, set.value, set.origin);
   return options;
@@ -280,8 +282,17 @@ int Main(int argc, const char* const* argv, const StudySpec& spec,
   const auto report = [&program](const char* kind, const std::string& message) {
     std::cerr << program << ": " << kind << ": " << OneLine(message) << std::endl;
   };
+  // Once --out is known, a run that fails removes the results.json an earlier run left there:
+  // whatever the folder holds then, nothing in it claims that this run succeeded.
+  std::filesystem::path out_dir;
+  const auto fail = [&](const char* kind, const std::string& message, int status) {
+    std::error_code ec;
+    if (!out_dir.empty()) std::filesystem::remove(out_dir / "results.json", ec);
+    report(kind, message);
+    return status;
+  };
   try {
-    const StudyOptions options = StudyOptions::Parse(argc, argv, spec);
+    const StudyOptions options = StudyOptions::Parse(argc, argv, spec, &out_dir);
     if (options.help_requested()) {
       std::vector<Archive::Entry> checks;
       if (schema) {
@@ -301,17 +312,13 @@ int Main(int argc, const char* const* argv, const StudySpec& spec,
     WriteEffectiveConfig(options);
     return body(options);
   } catch (const UsageError& e) {
-    report("error", std::string(e.what()) + " (see --help)");
-    return 2;
+    return fail("error", std::string(e.what()) + " (see --help)", 2);
   } catch (const ConfigError& e) {
-    report("error", e.what());
-    return 2;
+    return fail("error", e.what(), 2);
   } catch (const std::exception& e) {
-    report("failed", e.what());
-    return 1;
+    return fail("failed", e.what(), 1);
   } catch (...) {
-    report("failed", "unknown exception");
-    return 1;
+    return fail("failed", "unknown exception", 1);
   }
 }
 

@@ -27,11 +27,12 @@
 ///
 /// It parses; on --help prints Usage() to stdout and returns 0; creates the output directory,
 /// checks that it can write there (before anything runs) and removes a results.json an earlier
-/// run left in it (so that a failed run never leaves one that claims success); writes
+/// run left in it; writes
 /// `effective_config.yaml` (the merged configuration and the seed) into it; runs the body and
 /// returns its status. A UsageError or ConfigError -- from parsing or from the body -- prints
 /// `spinner-<name>: error: <message>` on stderr and returns 2; any other std::exception from the
-/// body prints `spinner-<name>: failed: <message>` and returns 1.
+/// body prints `spinner-<name>: failed: <message>` and returns 1. Either way, once --out was
+/// parsed, a results.json in it is removed: a run that fails leaves none that claims success.
 ///
 /// A study with a config struct (archive.h) hands RunStudy the struct's type and a body that
 /// fills the results:
@@ -74,8 +75,10 @@ class StudyOptions {
  public:
   /// Parses the command line (argv[0] is skipped) and builds the configuration.
   /// If help_requested(), nothing else has been validated and config() holds the defaults.
-  /// @throws UsageError, ConfigError
-  static StudyOptions Parse(int argc, const char* const* argv, const StudySpec& spec);
+  /// `out_dir`, if given, receives the output directory once the command line is valid, before
+  /// the configuration files are read. @throws UsageError, ConfigError
+  static StudyOptions Parse(int argc, const char* const* argv, const StudySpec& spec,
+                            std::filesystem::path* out_dir = nullptr);
 
   /// The --help text: synopsis, description, options (with an example of --set on a key of
   /// the defaults), the defaults YAML verbatim, and -- given a schema's entries -- the checks of

@@ -1,9 +1,12 @@
 # examples/support: what is specific to the studies -- the integrator study's problems, step-response
 # metrics, the SPINNER hover diagram (spinner_hover.h), the flight configuration the flying studies
-# share (flight_config.h), the scene clearance judge and the forest route.
+# share (flight_config.h), the ranges of their keys (spinner_config.h), a simulated flight and what
+# it records (simulated_flight.h), the scene clearance judge and the forest route.
 spinner_library(NAME spinner_examples_support INTERNAL
   SOURCES
     flight_config.cc
+    spinner_config.cc
+    simulated_flight.cc
     step_response.cc
     integration_problem.cc
     spinner_hover.cc

@@ -317,6 +317,11 @@ TEST(RunStudyTest, WithAConfigStructEveryKeyIsCheckedAndResultsAreWrittenAtTheEn
   EXPECT_EQ(err, "spinner-hover: error: --set plant.plate_mm=60: invalid value for config key "
                  "'plant.plate_mm': must be in [10, 50], got 60\n");
   EXPECT_FALSE(std::filesystem::exists(bad)) << "nothing is written for a bad configuration";
+  // ... and an earlier run's results.json does not stay to claim success.
+  ASSERT_TRUE(std::filesystem::exists(out / "results.json"));
+  EXPECT_EQ(RunSchema({"--out", out.string(), "--set", "plant.plate_mm=60"}, HoverBody, &err), 2);
+  EXPECT_FALSE(std::filesystem::exists(out / "results.json"));
+  EXPECT_TRUE(std::filesystem::exists(out / "effective_config.yaml"));
 
   EXPECT_EQ(RunSchema({"--out", out.string()}, ThrowingBody, &err), 1);
   EXPECT_FALSE(std::filesystem::exists(out / "results.json"));

@@ -1,0 +1,158 @@
+#include "examples/support/simulated_flight.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "examples/support/flight_config.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/systems/controllers/nmpc.h"
+
+namespace spinner::examples {
+namespace {
+
+double WallNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+std::vector<double> NmpcLog::FailureStatuses() const {
+  std::vector<double> out;
+  double before = 0.0;
+  for (std::size_t i = 0; i < failures.size(); ++i) {
+    if (failures[i] > before) out.push_back(status[i]);
+    before = failures[i];
+  }
+  return out;
+}
+
+void NmpcLog::Append(const NmpcLog& o) {
+  const auto append = [](std::vector<double>* a, const std::vector<double>& b) {
+    a->insert(a->end(), b.begin(), b.end());
+  };
+  append(&t, o.t);
+  append(&status, o.status);
+  append(&iterations, o.iterations);
+  append(&solve_ms, o.solve_ms);
+  append(&failures, o.failures);
+  append(&cost, o.cost);
+}
+
+SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.trajectory) {
+  diagrams::SimulatedVehicleParams vp;
+  vp.vehicle = setup.vehicle;
+  vp.wind = setup.wind;
+  vp.state = setup.state;
+  vp.seed = setup.seed;
+  diagrams::FlightStackParams sp = setup.stack;
+  if (setup.scene != nullptr) {
+    PrepareLioFlight(*setup.scene, setup.start_m, physics::SpinnerPlant(setup.vehicle).CalcSteadyYawRate(),
+                     &vp, &sp);
+  }
+  systems::DiagramBuilder builder;
+  vehicle_ = diagrams::AddSimulatedVehicle(&builder, vp);
+  stack_ = diagrams::AddFlightStack(&builder, trajectory_, sp);
+  diagrams::ConnectFlightStack(&builder, vehicle_, stack_);
+  diagram_ = builder.Build();
+
+  simulator_ = std::make_unique<systems::Simulator>(*diagram_);
+  systems::Context& root = simulator_->get_mutable_context();
+  systems::Context* plant = &diagram_->GetMutableSubsystemContext(*vehicle_.plant, &root);
+  trim_yaw_rate_ = diagrams::SetTrimmedSpinningHover(*vehicle_.plant, plant, setup.start_m);
+  root.SetTime(setup.start_time_s);
+  simulator_->set_integrator(systems::MakeIntegrator(setup.integrator, setup.integrator_config));
+  plant_context_ = plant;
+  nmpc_context_ = &diagram_->GetSubsystemContext(*stack_.nmpc, root);
+  estimate_context_ = &diagram_->GetSubsystemContext(stack_.estimate->get_system(), root);
+  if (stack_.lio != nullptr) lio_context_ = &diagram_->GetSubsystemContext(*stack_.lio, root);
+  bar_ = std::make_unique<study::ProgressBar>(setup.label, setup.end_time_s, setup.progress);
+  simulator_->set_monitor([this](const systems::Context& c) { OnStep(c); });
+  simulator_->Initialize();
+  wall0_ = WallNow();
+}
+
+SimulatedFlight::~SimulatedFlight() = default;
+
+void SimulatedFlight::OnStep(const systems::Context& root) {
+  bar_->Update(root.get_time());
+  const Eigen::VectorXd& s = NmpcStatsNow();
+  if (s[systems::NmpcStats::kSolves] != last_solves_) {
+    last_solves_ = s[systems::NmpcStats::kSolves];
+    nmpc_.t.push_back(root.get_time());
+    nmpc_.status.push_back(s[systems::NmpcStats::kStatus]);
+    nmpc_.iterations.push_back(s[systems::NmpcStats::kIterations]);
+    nmpc_.solve_ms.push_back(s[systems::NmpcStats::kSolveMs]);
+    nmpc_.failures.push_back(s[systems::NmpcStats::kFailures]);
+    nmpc_.cost.push_back(s[systems::NmpcStats::kCost]);
+  }
+  if (lio_context_ != nullptr) {
+    const Eigen::VectorXd& h = stack_.lio->get_health_output_port().Eval(*lio_context_);
+    if (h[systems::estimators::kHealthFrames] != last_frames_) {
+      last_frames_ = h[systems::estimators::kHealthFrames];
+      lio_ms_.push_back(h[systems::estimators::kHealthWallMs]);
+    }
+  }
+}
+
+void SimulatedFlight::AdvanceTo(double t) { simulator_->AdvanceTo(t); }
+
+void SimulatedFlight::Record() {
+  const double t = simulator_->get_context().get_time();
+  const physics::SpinnerState x = TrueState();
+  const Eigen::VectorXd& est = stack_.estimate->Eval(*estimate_context_);
+  const Eigen::Vector3d ref = trajectory_->Eval(t).position;
+  const Eigen::Matrix3d R = x.q_WB.normalized().toRotationMatrix();
+  FlightTrace& f = trace_;
+  f.t.push_back(t);
+  f.ref_x.push_back(ref.x()), f.ref_y.push_back(ref.y()), f.ref_z.push_back(ref.z());
+  f.est_x.push_back(est[0]), f.est_y.push_back(est[1]), f.est_z.push_back(est[2]);
+  f.true_x.push_back(x.p_W.x()), f.true_y.push_back(x.p_W.y()), f.true_z.push_back(x.p_W.z());
+  f.roll.push_back(std::atan2(R(2, 1), R(2, 2)));
+  f.pitch.push_back(std::asin(std::clamp(-R(2, 0), -1.0, 1.0)));
+  f.tilt.push_back(std::acos(std::clamp(R(2, 2), -1.0, 1.0)));
+  f.yaw_rate.push_back(x.w_B.z());
+  f.tracking_error.push_back((x.p_W - ref).norm());
+  f.estimation_error.push_back((est.head<3>() - x.p_W).norm());
+  f.wind_speed.push_back(vehicle_.wind->CalcWind(t, x.p_W).norm());
+  if (lio_context_ != nullptr) {
+    const Eigen::VectorXd& h = stack_.lio->get_health_output_port().Eval(*lio_context_);
+    f.lio_matched.push_back(h[systems::estimators::kHealthPointsMatched]);
+    f.lio_residual.push_back(h[systems::estimators::kHealthResidualRms]);
+  }
+}
+
+void SimulatedFlight::FlySampled(double end_s, double sample_s) {
+  const double start = simulator_->get_context().get_time();
+  Record();
+  for (int k = 1;; ++k) {
+    const double t = std::min(k * sample_s, end_s);
+    if (t > start) {
+      AdvanceTo(t);
+      Record();
+    }
+    if (t >= end_s) break;
+  }
+}
+
+void SimulatedFlight::Finish() {
+  bar_->Finish();
+  wall_s_ = WallNow() - wall0_;
+}
+
+double SimulatedFlight::wall_s() const { return wall_s_ >= 0.0 ? wall_s_ : WallNow() - wall0_; }
+
+physics::SpinnerState SimulatedFlight::TrueState() const {
+  return vehicle_.plant->GetSpinnerState(*plant_context_);
+}
+
+const Eigen::VectorXd& SimulatedFlight::NmpcStatsNow() const {
+  return stack_.nmpc->get_stats_output_port().Eval(*nmpc_context_);
+}
+
+const systems::Context& SimulatedFlight::context_of(const systems::System& subsystem) const {
+  return diagram_->GetSubsystemContext(subsystem, simulator_->get_context());
+}
+
+}  // namespace spinner::examples

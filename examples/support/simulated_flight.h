@@ -1,0 +1,133 @@
+#pragma once
+/// @file
+/// SimulatedFlight: one flight of the simulated SPINNER under its flight stack, as the flying
+/// studies (spinner-track, -gust, -navigate) fly it, and what they record of it.
+///
+/// @code
+///   [SimulatedVehicle: plant, wind, IMU, RPM sensor, state sensor (, LiDAR in `scene`)]
+///        ^ rpm_cmd                                 | sensors
+///        +------ [FlightStack on `trajectory`: NMPC, INDI, observer (, LIO)] <--+
+///   (diagrams/spinner: AddSimulatedVehicle + AddFlightStack + ConnectFlightStack)
+/// @endcode
+///
+/// The plant starts in the trimmed spinning hover at `start_m` (diagrams::
+/// SetTrimmedSpinningHover) at `start_time_s`. With `scene` set and the stack's estimator
+/// kLio, the vehicle carries its Mid-360 in the scene and the LIO starts there
+/// (PrepareLioFlight). The integrator is MakeIntegrator(integrator, integrator_config).
+///
+/// Recorded:
+/// * every NMPC solve, once (a monitor after each step reads the NMPC's stats port): its time,
+///   status, iterations, wall-clock solve time, failures so far and cost -- NmpcLog;
+/// * with the LIO, the wall time of every frame it processed;
+/// * at each Record(): the time, the reference, the estimate (the stack's `estimate` port)
+///   and the true position, the roll and pitch (ZYX Euler) and thrust-axis tilt of the true
+///   attitude, the true yaw rate, |p - p_ref|, |p_est - p|, the wind speed at the vehicle and,
+///   with the LIO, its matched points and residual -- FlightTrace.
+/// Recording changes nothing in the flight: it evaluates output ports only.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "spinner/diagrams/diagram.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/diagrams/simulator/simulator.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
+#include "spinner/physics/scene.h"
+#include "spinner/study/progress_bar.h"
+
+namespace spinner::examples {
+
+struct FlightSetup {
+  physics::SpinnerParams vehicle;
+  physics::WindFieldParams wind;  ///< still air by default
+  systems::StateSensorParams state;
+  diagrams::FlightStackParams stack;
+  std::shared_ptr<const systems::planning::Trajectory> trajectory;
+  Eigen::Vector3d start_m = Eigen::Vector3d::Zero();
+  double start_time_s = 0.0;
+  const physics::Scene* scene = nullptr;  ///< for the LIO; must outlive the flight
+  std::uint64_t seed = 1;
+  std::string integrator = "rk4";
+  systems::IntegratorConfig integrator_config;
+  std::string label;             ///< the progress bar's
+  double end_time_s = 0.0;       ///< the progress bar's end
+  bool progress = false;
+};
+
+/// One entry per NMPC solve.
+struct NmpcLog {
+  std::vector<double> t, status, iterations, solve_ms, failures, cost;
+  /// The status of each solve that fell back (its failure count went up).
+  std::vector<double> FailureStatuses() const;
+  /// `other`'s solves after these (solve times of several flights, for their statistics).
+  void Append(const NmpcLog& other);
+};
+
+/// One entry per Record().
+struct FlightTrace {
+  std::vector<double> t, ref_x, ref_y, ref_z, est_x, est_y, est_z, true_x, true_y, true_z;
+  std::vector<double> roll, pitch, tilt, yaw_rate, tracking_error, estimation_error, wind_speed;
+  std::vector<double> lio_matched, lio_residual;  ///< empty without the LIO
+};
+
+class SimulatedFlight {
+ public:
+  explicit SimulatedFlight(const FlightSetup& setup);
+  ~SimulatedFlight();
+  SimulatedFlight(const SimulatedFlight&) = delete;
+  SimulatedFlight& operator=(const SimulatedFlight&) = delete;
+
+  void AdvanceTo(double t);
+  /// Appends the current instant to trace().
+  void Record();
+  /// Record() at the start, then AdvanceTo and Record() at every multiple of sample_s after it
+  /// up to end_s, which is always the last sample.
+  void FlySampled(double end_s, double sample_s);
+  /// Ends the progress bar; the wall time stops here.
+  void Finish();
+
+  const FlightTrace& trace() const { return trace_; }
+  const NmpcLog& nmpc() const { return nmpc_; }
+  const std::vector<double>& lio_frame_ms() const { return lio_ms_; }
+
+  /// The true state now.
+  physics::SpinnerState TrueState() const;
+  /// The NMPC's stats now (systems::NmpcStats).
+  const Eigen::VectorXd& NmpcStatsNow() const;
+  double trim_yaw_rate_rad_s() const { return trim_yaw_rate_; }
+  /// Wall time from the end of construction to Finish() (or now).
+  double wall_s() const;
+
+  const systems::Diagram& diagram() const { return *diagram_; }
+  const diagrams::SimulatedVehicle& vehicle() const { return vehicle_; }
+  const diagrams::FlightStack& stack() const { return stack_; }
+  const systems::Simulator& simulator() const { return *simulator_; }
+  const systems::Context& context_of(const systems::System& subsystem) const;
+
+ private:
+  void OnStep(const systems::Context& root);
+
+  std::shared_ptr<const systems::planning::Trajectory> trajectory_;
+  std::unique_ptr<systems::Diagram> diagram_;
+  std::unique_ptr<systems::Simulator> simulator_;
+  diagrams::SimulatedVehicle vehicle_;
+  diagrams::FlightStack stack_;
+  const systems::Context* plant_context_ = nullptr;
+  const systems::Context* nmpc_context_ = nullptr;
+  const systems::Context* estimate_context_ = nullptr;
+  const systems::Context* lio_context_ = nullptr;
+  std::unique_ptr<study::ProgressBar> bar_;
+  double trim_yaw_rate_ = 0.0;
+  double last_solves_ = 0.0, last_frames_ = 0.0;
+  double wall0_ = 0.0, wall_s_ = -1.0;
+  FlightTrace trace_;
+  NmpcLog nmpc_;
+  std::vector<double> lio_ms_;
+};
+
+}  // namespace spinner::examples

@@ -1,0 +1,110 @@
+#include "examples/support/spinner_config.h"
+
+#include <cmath>
+
+#include "examples/support/flight_config.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
+
+namespace spinner::examples {
+
+using study::Between;
+using study::Exactly;
+using study::NonNegative;
+using study::Positive;
+
+void VisitSpinner(study::Archive* a, physics::SpinnerParams* vehicle) {
+  a->Check("spinner.airframe.mass_kg", Positive(100.0));
+  a->Check("spinner.airframe.inertia_g_m2", Positive(1e5), Exactly(3));
+  a->Check("spinner.airframe.drag_kg_s", NonNegative(100.0), Exactly(3));
+  a->Check("spinner.environment.gravity_m_s2", NonNegative(30.0));
+  a->Check("spinner.environment.air_density_kg_m3", Positive(10.0));
+  a->Check("spinner.rotors.xy_m", Between(-10.0, 10.0), Exactly(6));
+  a->Check("spinner.rotors.hub_height_m", Between(-1.0, 1.0));
+  a->Check("spinner.rotors.spin", Between(-1.0, 1.0), Exactly(3));
+  a->Check("spinner.rotors.thrust_coeff_n_per_rpm2", Positive(1e-3));
+  a->Check("spinner.rotors.torque_coeff_m", Positive(1.0));
+  a->Check("spinner.rotors.radius_m", Positive(2.0));
+  a->Check("spinner.rotors.mass_kg", Positive(10.0));
+  a->Check("spinner.rotors.axial_inertia_kg_m2", Positive(1.0));
+  a->Check("spinner.rotors.gyroscopics");
+  a->Check("spinner.motors.time_constant_s", Positive(10.0));
+  a->Check("spinner.motors.min_rpm", NonNegative(1e6));
+  a->Check("spinner.motors.max_rpm", Positive(1e6));
+  a->Check("spinner.rotor_aero.drag");
+  a->Check("spinner.rotor_aero.inflow_correction");
+  a->Check("spinner.rotor_aero.solidity", Positive(1.0));
+  a->Check("spinner.rotor_aero.lift_slope_per_rad", Positive(20.0));
+  a->Check("spinner.rotor_aero.profile_drag_coeff", Positive(1.0));
+  a->Check("spinner.plates.enabled");
+  a->Check("spinner.plates.width_m", Positive(1.0));
+  a->Check("spinner.plates.length_m", Positive(1.0));
+  a->Check("spinner.plates.depth_m", NonNegative(1.0));
+  a->Check("spinner.plates.crossflow_drag_coeff", Positive(10.0));
+  a->Check("spinner.plates.swirl_ratio", NonNegative(100.0));
+  a->Check("spinner.ground.enabled");
+  a->Check("spinner.ground.gear_height_m", Positive(1.0));
+  a->Check("spinner.ground.stiffness_n_m", Positive(1e7));
+  a->Check("spinner.ground.dissipation_s_m", NonNegative(1e4));
+  a->Check("spinner.ground.friction_coeff", NonNegative(10.0));
+  a->Check("spinner.ground.slip_speed_m_s", Positive(10.0));
+  *vehicle = physics::LoadSpinnerParams(a->config().Sub("spinner"));
+}
+
+void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
+                 diagrams::FlightStackParams* stack, systems::StateSensorParams* state) {
+  a->Check("controller.nmpc.rate_hz", Positive(1000.0));
+  a->Check("controller.nmpc.horizon_stages", Between(1, 200));
+  a->Check("controller.nmpc.stage_dt_s", Positive(1.0));
+  a->Check("controller.nmpc.exact_hessian");
+  a->Check("controller.nmpc.max_solve_time_s", NonNegative(10.0));
+  a->Check("controller.nmpc.max_iterations", Between(1, 1000));
+  a->Check("controller.nmpc.tolerance", Positive(1.0));
+  a->Check("controller.nmpc.model_spin_rate_rad_s", Positive(100.0));
+  a->Check("controller.nmpc.q_position", NonNegative(1e6), Exactly(3));
+  a->Check("controller.nmpc.q_tilt", NonNegative(1e6), Exactly(2));
+  a->Check("controller.nmpc.q_velocity", NonNegative(1e6), Exactly(3));
+  a->Check("controller.nmpc.q_tilt_rate", NonNegative(1e6), Exactly(3));
+  a->Check("controller.nmpc.q_thrust", NonNegative(1e6), Exactly(3));
+  a->Check("controller.indi.enabled");
+  a->Check("controller.indi.update_rate_hz", Between(200.0, 1e4));
+  a->Check("controller.indi.filter_cutoff_hz", Positive(5e3));
+  a->Check("controller.indi.filter_damping", Positive(10.0));
+  a->Check("controller.disturbance_observer.enabled");
+  a->Check("controller.disturbance_observer.cutoff_hz", Positive(1e3));
+  a->Check("controller.disturbance_observer.max_accel_m_s2", Positive(100.0));
+  a->Check("estimator", study::OneOf({"state_sensor", "lio"}));
+  double leaf = 0, voxel = 0, min_range = 0, max_range = 0;
+  a->Check("lio.scan_leaf_m", Positive(10.0));
+  a->Visit("lio.map_leaf_m", &leaf, Positive(10.0));
+  a->Visit("lio.map_voxel_m", &voxel, Positive(100.0));
+  const double cells = std::round(voxel / leaf);
+  a->Require({"lio.map_leaf_m", "lio.map_voxel_m"},
+             cells >= 1.0 && cells <= 1000.0 && std::abs(voxel / leaf - cells) <= 1e-6 * cells,
+             "lio.map_voxel_m must be a whole multiple (1 to 1000) of lio.map_leaf_m");
+  a->Check("lio.map_radius_m", Positive(1e4));
+  a->Check("lio.max_iterations", Between(1, 100));
+  a->Check("lio.num_neighbors", Between(3, 100));
+  a->Check("lio.max_neighbor_distance_m", Positive(100.0));
+  a->Check("lio.plane_threshold_m", Positive(10.0));
+  a->Check("lio.point_sigma_m", Positive(10.0));
+  a->Visit("lio.min_range_m", &min_range, NonNegative(1e3));
+  a->Visit("lio.max_range_m", &max_range, Positive(1e3));
+  a->Require({"lio.min_range_m", "lio.max_range_m"}, min_range < max_range,
+             "lio.min_range_m must be below lio.max_range_m");
+  a->Check("lio_scene.name", study::OneOf({"garage", "forest"}));
+  a->Check("lio_scene.origin_m", Between(-1e4, 1e4), Exactly(3));
+  a->Check("sensors.state.rate_hz", Positive(1e4));
+  a->Check("sensors.state.sigma_position_m", NonNegative(10.0));
+  a->Check("sensors.state.sigma_position_drift_m", NonNegative(10.0));
+  a->Check("sensors.state.position_drift_time_s", Positive(1e4));
+  a->Check("sensors.state.sigma_velocity_m_s", NonNegative(10.0));
+  a->Check("sensors.state.sigma_attitude_rad", NonNegative(3.2));
+  a->Check("sensors.state.sigma_rate_rad_s", NonNegative(10.0));
+  a->Check("sensors.state.sigma_rate_bias_rad_s", NonNegative(10.0));
+  *stack = LoadFlightStackParams(a->config(), vehicle);
+  *state = LoadStateSensorParams(a->config());
+}
+
+study::OneOf Integrators() { return study::OneOf(systems::IntegratorNames()); }
+
+}  // namespace spinner::examples

@@ -1,0 +1,82 @@
+// Bad input to the studies, as a user gives it: each is refused before the run with exit
+// status 2 and one line on stderr that names the key the user wrote and where it came from,
+// and leaves no results.json behind.
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "tests/test_utilities/run_study.h"
+
+namespace {
+
+using ::spinner::testing::ReadFile;
+
+struct Refusal {
+  int status = -1;
+  std::string message;  // stderr
+  bool results_left = false;
+};
+
+// Runs spinner-<study> with `args` into a fresh directory that holds an earlier run's results.
+Refusal RunBad(const std::string& study, const std::string& args, bool own_out = true) {
+  const auto out = std::filesystem::temp_directory_path() / ("spinner-config-errors-" + study);
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  std::ofstream(out / "results.json") << "{\"study\": \"" << study << "\"}\n";
+  const auto log = out.parent_path() / ("spinner-config-errors-" + study + ".log");
+  Refusal r;
+  r.status = ::spinner::testing::RunStudyBinary(
+      "spinner-" + study, (own_out ? "--out " + out.string() + " " : std::string()) + args, log);
+  r.message = ReadFile(log);
+  r.results_left = std::filesystem::exists(out / "results.json");
+  return r;
+}
+
+// Exit 2, one line, naming `key` and `origin`; no results.json claims success.
+void ExpectRefused(const std::string& study, const std::string& args, const std::string& key,
+                   const std::string& origin) {
+  const Refusal r = RunBad(study, args);
+  EXPECT_EQ(r.status, 2) << study << " " << args << ": " << r.message;
+  EXPECT_EQ(r.message.find('\n'), r.message.size() - 1) << "one line: " << r.message;
+  EXPECT_NE(r.message.find("'" + key + "'"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find(origin), std::string::npos) << r.message;
+  EXPECT_EQ(r.message.find("defaults"), std::string::npos) << r.message;
+  EXPECT_FALSE(r.results_left && r.status != 0) << study << " " << args;
+}
+
+TEST(ConfigErrorsTest, TheOscillatorRefusesRunsWithoutAPhysicalRange) {
+  // A step of 1e308 s would run one step and report its error as a result; 1e9 s would log
+  // a billion samples.
+  ExpectRefused("oscillator", "--set open_loop.step_s=1e308", "open_loop.step_s",
+                "--set open_loop.step_s=1e308");
+  ExpectRefused("oscillator", "--set open_loop.t_end_s=1e9", "open_loop.t_end_s",
+                "--set open_loop.t_end_s=1e9");
+  ExpectRefused("oscillator", "--set open_loop.t_end_s=0.005", "open_loop.t_end_s",
+                "--set open_loop.t_end_s=0.005");
+}
+
+TEST(ConfigErrorsTest, TheCommandLineAndTheFilesAreCheckedBeforeTheRun) {
+  const auto dir = std::filesystem::temp_directory_path() / "spinner-config-errors-files";
+  std::filesystem::create_directories(dir);
+  Refusal r = RunBad("oscillator", "--config " + dir.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.message.find("it is a directory"), std::string::npos) << r.message;
+  std::ofstream(dir / "empty.yaml").close();
+  r = RunBad("oscillator", "--config " + (dir / "empty.yaml").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.message.find("holds no keys"), std::string::npos) << r.message;
+  std::ofstream(dir / "twice.yaml") << "plant:\n  mass_kg: 2.0\n  mass_kg: 3.0\n";
+  r = RunBad("oscillator", "--config " + (dir / "twice.yaml").string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.message.find("twice.yaml:3: config key 'plant.mass_kg' is given twice"), std::string::npos)
+      << r.message;
+  EXPECT_FALSE(r.results_left);
+  r = RunBad("oscillator", "--out /proc/self", false);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.message.find("--out /proc/self: cannot write into the output directory"), std::string::npos)
+      << r.message;
+}
+
+}  // namespace
