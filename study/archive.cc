@@ -229,6 +229,23 @@ void Archive::RequireValid(const std::vector<std::string>& keys, std::string_vie
   if (!problem.empty()) Blame(keys, problem);
 }
 
+void Archive::Load(const std::vector<std::string>& subtrees, const std::function<void()>& load) {
+  try {
+    load();
+  } catch (const ConfigError& e) {
+    if (e.key().empty() || e.origin() != "defaults") throw;
+    for (const std::string& subtree : subtrees) {
+      if (!config_.Has(subtree)) continue;
+      const Config sub = config_.Sub(subtree);
+      for (const std::string& path : sub.LeafPaths()) {
+        if (sub.Where(path) == "defaults") continue;
+        sub.ThrowInvalid(path, "with it, config key '" + e.key() + "' (its default) " + e.why());
+      }
+    }
+    throw;
+  }
+}
+
 void Archive::Finish() const {
   for (const std::string& path : config_.LeafPaths()) {
     if (visited_.count(path) == 0) {

@@ -146,6 +146,14 @@ class Archive {
   void RequireValid(const std::vector<std::string>& keys, std::string_view what,
                     const std::function<void()>& check);
 
+  /// Runs a library loader that reads `subtrees` of the configuration itself (and checks
+  /// relations between their keys). If it throws a ConfigError on a key that holds its
+  /// default while the user set another key of `subtrees`, the error names the first such key
+  /// instead: `--set spinner.airframe.mass_kg=5: invalid value for config key
+  /// 'spinner.airframe.mass_kg': with it, config key 'spinner.motors.max_rpm' (its default) is
+  /// below the hover speed 34143 rpm`.
+  void Load(const std::vector<std::string>& subtrees, const std::function<void()>& load);
+
   /// Throws std::logic_error naming the first key of the configuration that was not visited.
   void Finish() const;
 

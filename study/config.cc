@@ -443,8 +443,9 @@ std::string Config::ValueText(std::string_view path) const {
 std::string Config::Where(std::string_view path) const { return Lookup(path, "Where").origin; }
 
 void Config::ThrowInvalid(std::string_view path, std::string_view why) const {
-  throw ConfigError(Where(path) + ": invalid value for config key '" + Join(prefix_, path) +
-                    "': " + std::string(why));
+  const std::string key = Join(prefix_, path);
+  throw ConfigError(Where(path) + ": invalid value for config key '" + key + "': " + std::string(why), key,
+                    Where(path), std::string(why));
 }
 
 std::string Config::ToYaml() const { return internal::WriteYaml(*node_); }

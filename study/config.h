@@ -40,6 +40,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace spinner::study {
@@ -48,10 +49,21 @@ namespace internal {
 struct ConfigNode;  // spinner/study/config_node.h (internal)
 }  // namespace internal
 
-/// Bad user configuration (a file or a --set value). The message is one line.
+/// Bad user configuration (a file or a --set value). The message is one line. An error about
+/// one key's value (Config::ThrowInvalid) also carries the key, where its value came from, and
+/// why it is invalid, so that a caller can name the key the user wrote instead (Archive::Load).
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  ConfigError(const std::string& message, std::string key, std::string origin, std::string why)
+      : std::runtime_error(message), key_(std::move(key)), origin_(std::move(origin)), why_(std::move(why)) {}
+
+  const std::string& key() const { return key_; }        ///< full path, or "" if not one key's value
+  const std::string& origin() const { return origin_; }  ///< `defaults`, `FILE:LINE` or `--set k=v`
+  const std::string& why() const { return why_; }
+
+ private:
+  std::string key_, origin_, why_;
 };
 
 class Config {

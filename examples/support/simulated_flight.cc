@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "examples/support/flight_config.h"
@@ -40,16 +42,42 @@ void NmpcLog::Append(const NmpcLog& o) {
   append(&cost, o.cost);
 }
 
+WindowStats CalcWindowStats(const FlightTrace& trace, double t0, double t1) {
+  WindowStats w;
+  double sum = 0, sum2 = 0, yaw = 0;
+  for (std::size_t k = 0; k < trace.t.size(); ++k) {
+    if (trace.t[k] < t0 || trace.t[k] > t1) continue;
+    const double e = trace.tracking_error[k];
+    sum += e;
+    sum2 += e * e;
+    yaw += trace.yaw_rate[k];
+    if (e > w.max) {
+      w.max = e;
+      w.peak_time_s = trace.t[k];
+    }
+    w.errors.push_back(e);
+  }
+  const double n = static_cast<double>(w.errors.size());
+  if (w.errors.empty()) {
+    throw std::runtime_error("no sample of the flight lies in [" + std::to_string(t0) + ", " +
+                             std::to_string(t1) + "] s");
+  }
+  w.rms = std::sqrt(sum2 / n);
+  w.mean = sum / n;
+  w.mean_yaw_rate = yaw / n;
+  return w;
+}
+
 SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.trajectory) {
   diagrams::SimulatedVehicleParams vp;
-  vp.vehicle = setup.vehicle;
+  vp.vehicle = setup.flight.vehicle;
   vp.wind = setup.wind;
-  vp.state = setup.state;
+  vp.state = setup.flight.state;
   vp.seed = setup.seed;
-  diagrams::FlightStackParams sp = setup.stack;
+  diagrams::FlightStackParams sp = setup.flight.stack;
   if (setup.scene != nullptr) {
-    PrepareLioFlight(*setup.scene, setup.start_m, physics::SpinnerPlant(setup.vehicle).CalcSteadyYawRate(),
-                     &vp, &sp);
+    PrepareLioFlight(*setup.scene, setup.start_m, physics::SpinnerPlant(vp.vehicle).CalcSteadyYawRate(), &vp,
+                     &sp);
   }
   systems::DiagramBuilder builder;
   vehicle_ = diagrams::AddSimulatedVehicle(&builder, vp);
@@ -67,7 +95,8 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
   nmpc_context_ = &diagram_->GetSubsystemContext(*stack_.nmpc, root);
   estimate_context_ = &diagram_->GetSubsystemContext(stack_.estimate->get_system(), root);
   if (stack_.lio != nullptr) lio_context_ = &diagram_->GetSubsystemContext(*stack_.lio, root);
-  bar_ = std::make_unique<study::ProgressBar>(setup.label, setup.end_time_s, setup.progress);
+  bar_ = std::make_unique<study::ProgressBar>(setup.progress.label, setup.progress.end_time_s,
+                                              setup.progress.enabled);
   simulator_->set_monitor([this](const systems::Context& c) { OnStep(c); });
   simulator_->Initialize();
   wall0_ = WallNow();

@@ -38,25 +38,26 @@
 #include "spinner/diagrams/spinner/flight_stack.h"
 #include "spinner/diagrams/spinner/simulated_vehicle.h"
 #include "spinner/physics/scene.h"
+#include "examples/support/spinner_config.h"
 #include "spinner/study/progress_bar.h"
 
 namespace spinner::examples {
 
 struct FlightSetup {
-  physics::SpinnerParams vehicle;
-  physics::WindFieldParams wind;  ///< still air by default
-  systems::StateSensorParams state;
-  diagrams::FlightStackParams stack;
+  FlightParams flight;  ///< the vehicle, its stack, the state feed
   std::shared_ptr<const systems::planning::Trajectory> trajectory;
   Eigen::Vector3d start_m = Eigen::Vector3d::Zero();
+  std::uint64_t seed = 1;
+  physics::WindFieldParams wind{};  ///< still air by default
   double start_time_s = 0.0;
   const physics::Scene* scene = nullptr;  ///< for the LIO; must outlive the flight
-  std::uint64_t seed = 1;
   std::string integrator = "rk4";
-  systems::IntegratorConfig integrator_config;
-  std::string label;             ///< the progress bar's
-  double end_time_s = 0.0;       ///< the progress bar's end
-  bool progress = false;
+  systems::IntegratorConfig integrator_config{};
+  struct Progress {
+    std::string label;
+    double end_time_s = 0.0;
+    bool enabled = false;
+  } progress{};  ///< the progress bar
 };
 
 /// One entry per NMPC solve.
@@ -74,6 +75,15 @@ struct FlightTrace {
   std::vector<double> roll, pitch, tilt, yaw_rate, tracking_error, estimation_error, wind_speed;
   std::vector<double> lio_matched, lio_residual;  ///< empty without the LIO
 };
+
+/// The tracking error |p - p_ref| and the yaw rate over the samples of `trace` with t in
+/// [t0, t1]: RMS, maximum (and when), mean; the errors themselves.
+struct WindowStats {
+  double rms = 0, max = 0, mean = 0, peak_time_s = 0, mean_yaw_rate = 0;
+  std::vector<double> errors;
+};
+/// @throws std::runtime_error if no sample lies in [t0, t1].
+WindowStats CalcWindowStats(const FlightTrace& trace, double t0, double t1);
 
 class SimulatedFlight {
  public:

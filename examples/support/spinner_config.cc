@@ -47,7 +47,7 @@ void VisitSpinner(study::Archive* a, physics::SpinnerParams* vehicle) {
   a->Check("spinner.ground.dissipation_s_m", NonNegative(1e4));
   a->Check("spinner.ground.friction_coeff", NonNegative(10.0));
   a->Check("spinner.ground.slip_speed_m_s", Positive(10.0));
-  *vehicle = physics::LoadSpinnerParams(a->config().Sub("spinner"));
+  a->Load({"spinner"}, [&] { *vehicle = physics::LoadSpinnerParams(a->config().Sub("spinner")); });
 }
 
 void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
@@ -101,8 +101,15 @@ void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
   a->Check("sensors.state.sigma_attitude_rad", NonNegative(3.2));
   a->Check("sensors.state.sigma_rate_rad_s", NonNegative(10.0));
   a->Check("sensors.state.sigma_rate_bias_rad_s", NonNegative(10.0));
-  *stack = LoadFlightStackParams(a->config(), vehicle);
-  *state = LoadStateSensorParams(a->config());
+  a->Load({"controller", "sensors", "spinner"}, [&] {
+    *stack = LoadFlightStackParams(a->config(), vehicle);
+    *state = LoadStateSensorParams(a->config());
+  });
+}
+
+void FlightParams::Serialize(study::Archive* a) {
+  VisitSpinner(a, &vehicle);
+  VisitFlight(a, vehicle, &stack, &state);
 }
 
 study::OneOf Integrators() { return study::OneOf(systems::IntegratorNames()); }

@@ -35,6 +35,15 @@ void VisitSpinner(study::Archive* archive, physics::SpinnerParams* vehicle);
 void VisitFlight(study::Archive* archive, const physics::SpinnerParams& vehicle,
                  diagrams::FlightStackParams* stack, systems::StateSensorParams* state);
 
+/// What every flying study reads: the vehicle, its flight stack and the state feed.
+struct FlightParams {
+  physics::SpinnerParams vehicle;
+  diagrams::FlightStackParams stack;
+  systems::StateSensorParams state;
+  /// VisitSpinner and VisitFlight.
+  void Serialize(study::Archive* archive);
+};
+
 /// The integrators a study may name (diagrams/simulator/integrator_factory.h).
 study::OneOf Integrators();
 

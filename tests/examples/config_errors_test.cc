@@ -57,6 +57,28 @@ TEST(ConfigErrorsTest, TheOscillatorRefusesRunsWithoutAPhysicalRange) {
                 "--set open_loop.t_end_s=0.005");
 }
 
+TEST(ConfigErrorsTest, TrackChecksEveryKeyBeforeItFlies) {
+  // An unknown integrator is a configuration error, as in every study.
+  ExpectRefused("track", "--set study.integrator=rk5", "study.integrator", "--set study.integrator=rk5");
+  // A key the chosen options do not use (the LIO's scene, flying on the state feed) is checked too.
+  ExpectRefused("track", "--set lio_scene.origin_m=[1,2]", "lio_scene.origin_m", "--set lio_scene.origin_m=[1,2]");
+  // The key itself is range-checked, not a consistency check that trips over its effect.
+  ExpectRefused("track", "--set spinner.airframe.mass_kg=1e308", "spinner.airframe.mass_kg",
+                "--set spinner.airframe.mass_kg=1e308");
+  ExpectRefused("track", "--set lio.map_leaf_m=0.3", "lio.map_leaf_m", "--set lio.map_leaf_m=0.3");
+  ExpectRefused("track", "--set lio.map_leaf_m=-1", "lio.map_leaf_m", "--set lio.map_leaf_m=-1");
+  ExpectRefused("track", "--set study.laps=0", "study.laps", "--set study.laps=0");
+}
+
+TEST(ConfigErrorsTest, HelpExamplesNameRealKeys) {
+  const auto log = std::filesystem::temp_directory_path() / "spinner-config-errors-help.log";
+  ASSERT_EQ(::spinner::testing::RunStudyBinary("spinner-track", "--help", log), 0);
+  const std::string help = ReadFile(log);
+  EXPECT_EQ(help.find("plant.mass"), std::string::npos) << help;
+  EXPECT_NE(help.find("e.g. --set spinner.airframe.mass_kg=1.15"), std::string::npos) << help;
+  EXPECT_NE(help.find("  spinner.airframe.mass_kg: a number in (0, 100]\n"), std::string::npos) << help;
+}
+
 TEST(ConfigErrorsTest, TheCommandLineAndTheFilesAreCheckedBeforeTheRun) {
   const auto dir = std::filesystem::temp_directory_path() / "spinner-config-errors-files";
   std::filesystem::create_directories(dir);

@@ -142,6 +142,20 @@ TEST(ArchiveTest, ARuleBlamesTheKeyTheUserWrote) {
             "step_s above t_end_s / 10");
 }
 
+TEST(ArchiveTest, ALoadersErrorOnADefaultNamesTheKeyTheUserWrote) {
+  Config c = With("plant.mass_kg", "50");
+  Archive a(c);
+  const auto loader = [&] {  // a library's relation check, on the key it knows
+    if (c.GetDouble("plant.mass_kg") > 10.0) c.ThrowInvalid("open_loop.step_s", "is too long for this mass");
+  };
+  EXPECT_EQ(MessageOf([&] { a.Load({"plant"}, loader); }),
+            "--set plant.mass_kg=50: invalid value for config key 'plant.mass_kg': with it, config key "
+            "'open_loop.step_s' (its default) is too long for this mass");
+  // Nothing the user set in the subtrees: the loader's own message.
+  EXPECT_EQ(MessageOf([&] { a.Load({"study"}, loader); }),
+            "defaults: invalid value for config key 'open_loop.step_s': is too long for this mass");
+}
+
 TEST(ArchiveTest, EveryKeyIsChecked) {
   // A key the study does not use with these options is still range-checked: Read visits all.
   EXPECT_NE(ErrorOf(With("study.key_hex", "00")).find("study.key_hex"), std::string::npos);
