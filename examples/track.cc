@@ -61,42 +61,37 @@ constexpr const char* kStudyYaml = R"(study:
   ablation: true                         # also fly trial 1 without INDI
 )";
 
-const study::StudySpec& Spec() {
-  static const study::StudySpec spec{
-      "track",
-      "Lemniscate tracking at 2.0 m/s peak (paper Sec. IV-B): three trials of NMPC + INDI on "
-      "the full plant with sensor noise; RMS and maximum position errors (Eqs. 15-16), NMPC "
-      "solve times, and an ablation without INDI.",
-      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml + std::string(examples::FlightConfigYaml())};
-  return spec;
-}
+const study::StudySpec kSpec{
+    "track",
+    "Lemniscate tracking at 2.0 m/s peak (paper Sec. IV-B): three trials of NMPC + INDI on the full plant with "
+    "sensor noise; RMS and maximum position errors (Eqs. 15-16), NMPC solve times, and an ablation without INDI.",
+    std::string(physics::DefaultSpinnerYaml()) + kStudyYaml + std::string(examples::FlightConfigYaml())};
 
 struct TrackConfig {
   examples::FlightParams flight;
   int trials = 0;
   std::vector<double> paper;
   systems::planning::LemniscateParams lemniscate;
-  double offset_m = 0, step_s = 0;
-  std::string integrator;
+  double offset_m = 0;
+  examples::IntegratorChoice integrator;
   bool ablation = true;
 
   void Serialize(study::Archive* a) {
     flight.Serialize(a);
-    a->Visit("study.trials", &trials, Between(1, 100));
-    a->Visit("study.paper_rms_error_m", &paper, NonNegative(10.0), study::Lengths(0, 100));
-    a->Visit("study.centre_m", &lemniscate.centre_m, Between(-1e4, 1e4));
-    a->Visit("study.extents_m", &lemniscate.extents_m, NonNegative(1e3));
-    a->Visit("study.peak_speed_m_s", &lemniscate.peak_speed_m_s, Positive(50.0));
-    a->Visit("study.laps", &lemniscate.laps, Between(1, 1000));
-    a->Visit("study.ramp_time_s", &lemniscate.ramp_time_s, Positive(100.0));
-    a->Visit("study.settle_s", &lemniscate.start_time_s, NonNegative(100.0));
-    a->RequireValid({"study.extents_m", "study.peak_speed_m_s", "study.laps", "study.ramp_time_s"},
-                    "the lemniscate's own check (systems/planning/lemniscate.h)",
-                    [&] { systems::planning::ValidateLemniscateParams(lemniscate); });
-    a->Visit("study.initial_offset_m", &offset_m, NonNegative(1.0));
-    a->Visit("study.integrator", &integrator, examples::Integrators());
-    a->Visit("study.step_s", &step_s, Positive(0.01));
-    a->Visit("study.ablation", &ablation);
+    study::Archive s = a->Sub("study");
+    s.Visit("trials", &trials, Between(1, 100));
+    s.Visit("paper_rms_error_m", &paper, NonNegative(10.0), study::Lengths(0, 100));
+    s.Visit("centre_m", &lemniscate.centre_m, Between(-1e4, 1e4));
+    s.Visit("extents_m", &lemniscate.extents_m, NonNegative(1e3));
+    s.Visit("peak_speed_m_s", &lemniscate.peak_speed_m_s, Positive(50.0));
+    s.Visit("laps", &lemniscate.laps, Between(1, 1000));
+    s.Visit("ramp_time_s", &lemniscate.ramp_time_s, Positive(100.0));
+    s.Visit("settle_s", &lemniscate.start_time_s, NonNegative(100.0));
+    s.RequireValid({"extents_m", "peak_speed_m_s", "laps", "ramp_time_s"}, "the lemniscate's own check",
+                   [&] { systems::planning::ValidateLemniscateParams(lemniscate); });
+    s.Visit("initial_offset_m", &offset_m, NonNegative(1.0));
+    integrator.Serialize(&s);  // integrator, step_s
+    s.Visit("ablation", &ablation);
   }
 };
 
@@ -105,7 +100,6 @@ struct Trial {
   examples::NmpcLog nmpc;
   examples::WindowStats window{};  // over [t1, t2]
   double failures = 0, wall_s = 0;
-  double estimation_rms = 0;  // |p_est - p_true|, whole flight (the state feed's error)
 };
 
 Trial Fly(const TrackConfig& c, std::uint64_t seed, bool use_indi, const physics::Scene* lio_scene,
@@ -120,7 +114,6 @@ Trial Fly(const TrackConfig& c, std::uint64_t seed, bool use_indi, const physics
   setup.flight.stack.use_indi = use_indi;
   setup.scene = lio_scene;
   setup.integrator = c.integrator;
-  setup.integrator_config.step = c.step_s;
   setup.progress = {label, lemniscate->end_time() + 1.0, progress};
   examples::SimulatedFlight flight(setup);
 
@@ -134,19 +127,9 @@ Trial Fly(const TrackConfig& c, std::uint64_t seed, bool use_indi, const physics
   }
   flight.Finish();
 
-  Trial f{flight.trace(), flight.nmpc()};
-  f.window = examples::CalcWindowStats(f.trace, lemniscate->constant_rate_start_time_s(),
-                                       lemniscate->constant_rate_end_time_s());
-  f.failures = flight.NmpcStatsNow()[systems::NmpcStats::kFailures];
-  f.wall_s = flight.wall_s();
-  double est2 = 0;
-  const examples::FlightTrace& r = f.trace;
-  for (size_t k = 0; k < r.t.size(); ++k) {
-    const double ex = r.est_x[k] - r.true_x[k], ey = r.est_y[k] - r.true_y[k], ez = r.est_z[k] - r.true_z[k];
-    est2 += ex * ex + ey * ey + ez * ez;
-  }
-  f.estimation_rms = std::sqrt(est2 / static_cast<double>(r.t.size()));
-  return f;
+  const examples::WindowStats window = examples::CalcWindowStats(
+      flight.trace(), lemniscate->constant_rate_start_time_s(), lemniscate->constant_rate_end_time_s());
+  return {flight.trace(), flight.nmpc(), window, flight.nmpc_failures(), flight.wall_s()};
 }
 
 std::string TrialKey(size_t i) { return std::to_string(i + 1); }
@@ -155,10 +138,8 @@ void Run(const study::StudyOptions& options, const TrackConfig& c, study::Result
   const bool progress = !options.quiet();
   const auto wall0 = std::chrono::steady_clock::now();
   // With estimator = lio the lemniscate is flown in lio_scene (the garage's aisle by default).
-  const bool lio = c.flight.stack.estimator == diagrams::FlightStackParams::Estimator::kLio;
-  physics::Scene lio_scene;
-  if (lio) lio_scene = examples::LoadLioScene(options.config());
-  const physics::Scene* scene = lio ? &lio_scene : nullptr;
+  const std::unique_ptr<physics::Scene> lio_scene = examples::LoadLioSceneIfNeeded(c.flight, options.config());
+  const physics::Scene* scene = lio_scene.get();
 
   std::vector<Trial> trials;
   for (int i = 0; i < c.trials; ++i) {
@@ -175,14 +156,14 @@ void Run(const study::StudyOptions& options, const TrackConfig& c, study::Result
   for (const Trial& f : trials) {
     rms.push_back(f.window.rms);
     max.push_back(f.window.max);
-    estimation.push_back(f.estimation_rms);
+    estimation.push_back(f.trace.EstimationRms());  // the state feed's error
     walls.push_back(f.wall_s);
     failures += f.failures;
     yaw += f.window.mean_yaw_rate / static_cast<double>(trials.size());
     nmpc.Append(f.nmpc);
   }
   results->Set("rms_error_m", rms);
-  results->Set("estimator", lio ? "lio" : "state_sensor");
+  results->Set("estimator", c.flight.estimator_name());
   results->Set("estimation_rmse_m", estimation);
   results->Set("max_error_m", max);
   results->Set("paper_rms_error_m", c.paper);
@@ -252,10 +233,12 @@ void Run(const study::StudyOptions& options, const TrackConfig& c, study::Result
   const std::vector<double>& ms = nmpc.solve_ms;
   std::printf("track: NMPC solve median %.2f ms, p99 %.2f ms, max %.2f ms over %zu solves\n",
               study::Percentile(ms, 0.5), study::Percentile(ms, 0.99), study::Percentile(ms, 1.0), ms.size());
-  if (c.ablation) std::printf("track: ablation RMS NMPC only %.3f m vs NMPC + INDI %.3f m\n", direct.window.rms, rms[0]);
+  if (c.ablation) {
+    std::printf("track: ablation RMS NMPC only %.3f m vs NMPC + INDI %.3f m\n", direct.window.rms, rms[0]);
+  }
 }
 
 }  // namespace
 }  // namespace spinner
 
-int main(int argc, char** argv) { return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run); }
+int main(int argc, char** argv) { return spinner::study::RunStudy(argc, argv, spinner::kSpec, spinner::Run); }

@@ -102,16 +102,17 @@ TextRule HexBytes(std::size_t bytes, bool empty_ok) {
 
 Archive::Archive(const Config& config) : config_(config) {}
 
+Archive::Archive(Archive* root, Config config) : config_(std::move(config)), root_(root) {}
+
+Archive Archive::Sub(std::string_view prefix) { return Archive(&Root(), config_.Sub(prefix)); }
+
 void Archive::Mark(std::string_view key, std::string what) {
-  if (!config_.Has(key)) {
-    throw std::logic_error("study::Archive: no config key '" + FullKey(key) +
-                           "' in the defaults");
+  const std::string full = FullKey(key);
+  if (!config_.Has(key)) throw std::logic_error("study::Archive: no config key '" + full + "' in the defaults");
+  if (!Root().visited_.insert(full).second) {
+    throw std::logic_error("study::Archive: config key '" + full + "' is visited twice");
   }
-  if (!visited_.insert(std::string(key)).second) {
-    throw std::logic_error("study::Archive: config key '" + FullKey(key) +
-                           "' is visited twice");
-  }
-  entries_.push_back({FullKey(key), std::move(what)});
+  Root().entries_.push_back({full, std::move(what)});
 }
 
 std::string Archive::FullKey(std::string_view key) const {
@@ -211,7 +212,7 @@ void Archive::Require(std::string_view key, bool ok, std::string_view why) {
 
 void Archive::Require(const std::vector<std::string>& keys, bool ok, std::string_view why) {
   if (keys.empty()) throw std::logic_error("study::Archive::Require: no key");
-  entries_.push_back({FullKey(keys.front()), "rule: " + std::string(why)});
+  Root().entries_.push_back({FullKey(keys.front()), "rule: " + std::string(why)});
   if (ok) return;
   Blame(keys, std::string(why));
 }
@@ -225,7 +226,7 @@ void Archive::RequireValid(const std::vector<std::string>& keys, std::string_vie
     problem = e.what();
   }
   if (keys.empty()) throw std::logic_error("study::Archive::RequireValid: no key");
-  entries_.push_back({FullKey(keys.front()), "rule: " + std::string(what)});
+  Root().entries_.push_back({FullKey(keys.front()), "rule: " + std::string(what)});
   if (!problem.empty()) Blame(keys, problem);
 }
 
@@ -248,7 +249,8 @@ void Archive::Load(const std::vector<std::string>& subtrees, const std::function
 
 void Archive::Finish() const {
   for (const std::string& path : config_.LeafPaths()) {
-    if (visited_.count(path) == 0) {
+    const std::set<std::string>& visited = root_ != nullptr ? root_->visited_ : visited_;
+    if (visited.count(FullKey(path)) == 0) {
       throw std::logic_error("study::Archive: config key '" + FullKey(path) +
                              "' has no Visit or Check (every key needs its range)");
     }

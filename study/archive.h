@@ -112,6 +112,11 @@ class Archive {
   /// Reads from `config` (a whole study's configuration, or a Sub() view).
   explicit Archive(const Config& config);
 
+  /// The keys below `prefix`, by their paths relative to it (`a->Sub("study").Visit("trials",
+  /// ...)` visits `study.trials`). What it visits counts for this archive's Finish() and
+  /// entries(); messages name the full keys.
+  Archive Sub(std::string_view prefix);
+
   void Visit(std::string_view key, double* field, const Range& range);
   void Visit(std::string_view key, int* field, const Range& range);
   void Visit(std::string_view key, bool* field);
@@ -165,9 +170,12 @@ class Archive {
     std::string key;
     std::string what;
   };
-  const std::vector<Entry>& entries() const { return entries_; }
+  const std::vector<Entry>& entries() const { return root_ != nullptr ? root_->entries_ : entries_; }
 
  private:
+  Archive(Archive* root, Config config);
+  Archive& Root() { return root_ != nullptr ? *root_ : *this; }
+
   void Mark(std::string_view key, std::string what);
   std::string FullKey(std::string_view key) const;
   [[noreturn]] void Invalid(std::string_view key, const std::string& why) const;
@@ -176,7 +184,8 @@ class Archive {
   void CheckNumber(std::string_view key, double value, const Range& range) const;
 
   Config config_;
-  std::set<std::string> visited_;
+  Archive* root_ = nullptr;        // a Sub() archive records in its root's visited_ and entries_
+  std::set<std::string> visited_;  // full keys
   std::vector<Entry> entries_;
 };
 

@@ -118,6 +118,22 @@ void Results::Set(std::string_view path, const Results& object) { Put(path, *obj
 
 void Results::SetNull(std::string_view path) { Put(path, nullptr); }
 
+void Results::Set(std::string_view path, const std::optional<double>& value) {
+  if (value) {
+    Set(path, *value);
+  } else {
+    SetNull(path);
+  }
+}
+
+void Results::Set(std::string_view path, const std::optional<bool>& value) {
+  if (value) {
+    Set(path, *value);
+  } else {
+    SetNull(path);
+  }
+}
+
 void Results::SetAt(const std::vector<std::string>& keys, double value) {
   std::string shown;
   for (const std::string& k : keys) shown += (shown.empty() ? "" : ".") + k;

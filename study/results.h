@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -87,6 +88,9 @@ class Results {
   /// JSON null: a figure that does not apply to this run (a ratio without a meaningful
   /// denominator, a goal that a shortened run cannot assess).
   void SetNull(std::string_view path);
+  /// The value, or null if there is none.
+  void Set(std::string_view path, const std::optional<double>& value);
+  void Set(std::string_view path, const std::optional<bool>& value);
   /// `value` at the object path `keys`, each taken literally (keys that hold dots: "0.1",
   /// "spinning_9.3").
   void SetAt(const std::vector<std::string>& keys, double value);

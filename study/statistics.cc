@@ -22,16 +22,21 @@ double Percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
+void SetPercentiles(Results* results, std::string_view path, const std::vector<double>& values) {
+  const std::string p(path);
+  for (const auto& [key, q] : {std::pair<const char*, double>{"median", 0.5}, {"p99", 0.99}, {"max", 1.0}}) {
+    if (values.empty()) {
+      results->SetNull(p + "." + key);
+    } else {
+      results->Set(p + "." + key, Percentile(values, q));
+    }
+  }
+}
+
 void SetSolveTimeStats(Results* results, std::string_view prefix, const std::vector<double>& ms,
                        double period_ms) {
   const std::string p(prefix);
-  for (const auto& [key, q] : {std::pair<const char*, double>{"median", 0.5}, {"p99", 0.99}, {"max", 1.0}}) {
-    if (ms.empty()) {
-      results->SetNull(p + "_solve_ms." + key);  // no solve: no figure
-    } else {
-      results->Set(p + "_solve_ms." + key, Percentile(ms, q));
-    }
-  }
+  SetPercentiles(results, p + "_solve_ms", ms);
   results->Set(p + "_solve_ms.solves", static_cast<double>(ms.size()));
   const double over = static_cast<double>(
       std::count_if(ms.begin(), ms.end(), [period_ms](double t) { return t > period_ms; }));

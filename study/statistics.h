@@ -14,6 +14,9 @@ class Results;
 /// [0, 1] or NaN.
 double Percentile(std::vector<double> values, double q);
 
+/// Sets `path` {median, p99, max} of `values` (null for an empty sample: no figure).
+void SetPercentiles(Results* results, std::string_view path, const std::vector<double>& values);
+
 /// Sets `<prefix>_solve_ms` {median, p99, max, solves} of the solve times `ms` (ms; null for
 /// an empty sample), and the
 /// real-time figures against the controller's period `period_ms`: `<prefix>_over_period`, how

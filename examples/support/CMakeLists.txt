@@ -7,6 +7,8 @@ spinner_library(NAME spinner_examples_support INTERNAL
     flight_config.cc
     spinner_config.cc
     simulated_flight.cc
+    recovery.cc
+    mission.cc
     step_response.cc
     integration_problem.cc
     spinner_hover.cc

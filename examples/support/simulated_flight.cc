@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "examples/support/flight_config.h"
 #include "spinner/diagrams/diagram_builder.h"
+#include "spinner/study/csv_table.h"
 #include "spinner/systems/controllers/nmpc.h"
 
 namespace spinner::examples {
@@ -19,6 +21,11 @@ double WallNow() {
 }
 
 }  // namespace
+
+std::unique_ptr<physics::Scene> LoadLioSceneIfNeeded(const FlightParams& flight, const study::Config& config) {
+  if (!flight.lio()) return nullptr;
+  return std::make_unique<physics::Scene>(LoadLioScene(config));
+}
 
 std::vector<double> NmpcLog::FailureStatuses() const {
   std::vector<double> out;
@@ -40,6 +47,41 @@ void NmpcLog::Append(const NmpcLog& o) {
   append(&solve_ms, o.solve_ms);
   append(&failures, o.failures);
   append(&cost, o.cost);
+}
+
+void NmpcLog::Write(const std::filesystem::path& file) const {
+  study::CsvTable table;
+  table.Add("t", t);
+  table.Add("status", status);
+  table.Add("iterations", iterations);
+  table.Add("solve_ms", solve_ms);
+  table.Add("failures", failures);
+  table.Add("cost", cost);
+  table.Write(file);
+}
+
+double FlightTrace::MeanYawRate() const {
+  return yaw_rate.empty() ? 0.0 : std::accumulate(yaw_rate.begin(), yaw_rate.end(), 0.0) / yaw_rate.size();
+}
+
+double FlightTrace::EstimationRms() const {
+  double sum2 = 0.0;
+  for (const double e : estimation_error) sum2 += e * e;
+  return std::sqrt(sum2 / static_cast<double>(std::max<std::size_t>(estimation_error.size(), 1)));
+}
+
+const std::vector<double>& FlightTrace::Column(const std::string& name) const {
+  const std::pair<const char*, const std::vector<double>*> columns[] = {
+      {"t", &t}, {"ref_x_m", &ref_x}, {"ref_y_m", &ref_y}, {"ref_z_m", &ref_z}, {"est_x_m", &est_x},
+      {"est_y_m", &est_y}, {"est_z_m", &est_z}, {"true_x_m", &true_x}, {"true_y_m", &true_y},
+      {"true_z_m", &true_z}, {"roll_rad", &roll}, {"pitch_rad", &pitch}, {"tilt_rad", &tilt},
+      {"yaw_rate_rad_s", &yaw_rate}, {"tracking_error_m", &tracking_error},
+      {"estimation_error_m", &estimation_error}, {"wind_speed_m_s", &wind_speed},
+      {"lio_matched", &lio_matched}, {"lio_residual_m", &lio_residual}};
+  for (const auto& [column, values] : columns) {
+    if (name == column) return *values;
+  }
+  throw std::invalid_argument("FlightTrace: no column '" + name + "'");
 }
 
 WindowStats CalcWindowStats(const FlightTrace& trace, double t0, double t1) {
@@ -90,7 +132,7 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
   systems::Context* plant = &diagram_->GetMutableSubsystemContext(*vehicle_.plant, &root);
   trim_yaw_rate_ = diagrams::SetTrimmedSpinningHover(*vehicle_.plant, plant, setup.start_m);
   root.SetTime(setup.start_time_s);
-  simulator_->set_integrator(systems::MakeIntegrator(setup.integrator, setup.integrator_config));
+  simulator_->set_integrator(systems::MakeIntegrator(setup.integrator.name, setup.integrator.config));
   plant_context_ = plant;
   nmpc_context_ = &diagram_->GetSubsystemContext(*stack_.nmpc, root);
   estimate_context_ = &diagram_->GetSubsystemContext(stack_.estimate->get_system(), root);
@@ -172,6 +214,19 @@ void SimulatedFlight::Finish() {
 
 double SimulatedFlight::wall_s() const { return wall_s_ >= 0.0 ? wall_s_ : WallNow() - wall0_; }
 
+LioSummary SimulatedFlight::SummarizeLio(const std::string& ply_path) const {
+  LioSummary s;
+  if (lio_context_ == nullptr) return s;
+  const systems::estimators::LioFilter& filter = stack_.lio->filter(*lio_context_);
+  s.map_points = static_cast<double>(filter.map().size());
+  s.map_bytes = static_cast<double>(filter.map().memory_bytes());
+  s.frames = static_cast<double>(filter.frames_processed());
+  s.skipped = static_cast<double>(filter.frames_skipped());
+  if (!ply_path.empty()) filter.map().WritePly(ply_path);
+  filter.map().CopyPoints(&s.map);
+  return s;
+}
+
 physics::SpinnerState SimulatedFlight::TrueState() const {
   return vehicle_.plant->GetSpinnerState(*plant_context_);
 }
@@ -179,6 +234,10 @@ physics::SpinnerState SimulatedFlight::TrueState() const {
 const Eigen::VectorXd& SimulatedFlight::NmpcStatsNow() const {
   return stack_.nmpc->get_stats_output_port().Eval(*nmpc_context_);
 }
+
+double SimulatedFlight::nmpc_failures() const { return NmpcStatsNow()[systems::NmpcStats::kFailures]; }
+double SimulatedFlight::nmpc_solves() const { return NmpcStatsNow()[systems::NmpcStats::kSolves]; }
+long long SimulatedFlight::integrator_steps() const { return simulator_->get_integrator().statistics().steps; }
 
 const systems::Context& SimulatedFlight::context_of(const systems::System& subsystem) const {
   return diagram_->GetSubsystemContext(subsystem, simulator_->get_context());

@@ -13,7 +13,7 @@
 /// The plant starts in the trimmed spinning hover at `start_m` (diagrams::
 /// SetTrimmedSpinningHover) at `start_time_s`. With `scene` set and the stack's estimator
 /// kLio, the vehicle carries its Mid-360 in the scene and the LIO starts there
-/// (PrepareLioFlight). The integrator is MakeIntegrator(integrator, integrator_config).
+/// (PrepareLioFlight). The integrator is MakeIntegrator(integrator.name, integrator.config).
 ///
 /// Recorded:
 /// * every NMPC solve, once (a monitor after each step reads the NMPC's stats port): its time,
@@ -26,6 +26,8 @@
 /// Recording changes nothing in the flight: it evaluates output ports only.
 
 #include <cstdint>
+#include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,6 +40,7 @@
 #include "spinner/diagrams/spinner/flight_stack.h"
 #include "spinner/diagrams/spinner/simulated_vehicle.h"
 #include "spinner/physics/scene.h"
+#include "spinner/study/config.h"
 #include "examples/support/spinner_config.h"
 #include "spinner/study/progress_bar.h"
 
@@ -51,14 +54,17 @@ struct FlightSetup {
   physics::WindFieldParams wind{};  ///< still air by default
   double start_time_s = 0.0;
   const physics::Scene* scene = nullptr;  ///< for the LIO; must outlive the flight
-  std::string integrator = "rk4";
-  systems::IntegratorConfig integrator_config{};
+  IntegratorChoice integrator{"rk4", {}};
   struct Progress {
     std::string label;
     double end_time_s = 0.0;
     bool enabled = false;
   } progress{};  ///< the progress bar
 };
+
+/// For a study without a scene of its own: the world its flights fly in with estimator = lio
+/// (LoadLioScene, flight_config.h), or null when they fly on the state feed.
+std::unique_ptr<physics::Scene> LoadLioSceneIfNeeded(const FlightParams& flight, const study::Config& config);
 
 /// One entry per NMPC solve.
 struct NmpcLog {
@@ -67,6 +73,8 @@ struct NmpcLog {
   std::vector<double> FailureStatuses() const;
   /// `other`'s solves after these (solve times of several flights, for their statistics).
   void Append(const NmpcLog& other);
+  /// As CSV: t, status, iterations, solve_ms, failures, cost.
+  void Write(const std::filesystem::path& file) const;
 };
 
 /// One entry per Record().
@@ -74,16 +82,33 @@ struct FlightTrace {
   std::vector<double> t, ref_x, ref_y, ref_z, est_x, est_y, est_z, true_x, true_y, true_z;
   std::vector<double> roll, pitch, tilt, yaw_rate, tracking_error, estimation_error, wind_speed;
   std::vector<double> lio_matched, lio_residual;  ///< empty without the LIO
+
+  /// The mean of the yaw rate over the samples (0 if none).
+  double MeanYawRate() const;
+  /// The estimate's RMS error sqrt(mean |p_est - p|^2) over the samples (the ATE); 0 if none.
+  double EstimationRms() const;
+
+  /// A column by its CSV name: t, ref_x_m (y, z), est_x_m, true_x_m, roll_rad, pitch_rad,
+  /// tilt_rad, yaw_rate_rad_s, tracking_error_m, estimation_error_m, wind_speed_m_s,
+  /// lio_matched, lio_residual_m. @throws std::invalid_argument for another name.
+  const std::vector<double>& Column(const std::string& name) const;
 };
 
 /// The tracking error |p - p_ref| and the yaw rate over the samples of `trace` with t in
-/// [t0, t1]: RMS, maximum (and when), mean; the errors themselves.
+/// [t0, t1] (t1 = infinity: to the end): RMS, maximum (and when), mean; the errors themselves.
 struct WindowStats {
   double rms = 0, max = 0, mean = 0, peak_time_s = 0, mean_yaw_rate = 0;
   std::vector<double> errors;
 };
 /// @throws std::runtime_error if no sample lies in [t0, t1].
-WindowStats CalcWindowStats(const FlightTrace& trace, double t0, double t1);
+WindowStats CalcWindowStats(const FlightTrace& trace, double t0,
+                            double t1 = std::numeric_limits<double>::infinity());
+
+/// The stack's LIO at the end of a flight: frames processed and skipped, its map.
+struct LioSummary {
+  double frames = 0, skipped = 0, map_points = 0, map_bytes = 0;
+  std::vector<Eigen::Vector3f> map;
+};
 
 class SimulatedFlight {
  public:
@@ -101,14 +126,21 @@ class SimulatedFlight {
   /// Ends the progress bar; the wall time stops here.
   void Finish();
 
+  /// The LIO's figures and map now (zeros without the LIO); the map also as PLY at `ply_path`
+  /// unless that is empty.
+  LioSummary SummarizeLio(const std::string& ply_path) const;
+
   const FlightTrace& trace() const { return trace_; }
   const NmpcLog& nmpc() const { return nmpc_; }
   const std::vector<double>& lio_frame_ms() const { return lio_ms_; }
 
   /// The true state now.
   physics::SpinnerState TrueState() const;
-  /// The NMPC's stats now (systems::NmpcStats).
+  /// The NMPC's stats now (systems::NmpcStats), and two of them.
   const Eigen::VectorXd& NmpcStatsNow() const;
+  double nmpc_failures() const;  ///< solves that fell back, so far
+  double nmpc_solves() const;
+  long long integrator_steps() const;
   double trim_yaw_rate_rad_s() const { return trim_yaw_rate_; }
   /// Wall time from the end of construction to Finish() (or now).
   double wall_s() const;

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "examples/support/flight_config.h"
-#include "spinner/diagrams/simulator/integrator_factory.h"
+#include "spinner/physics/spinner_plant.h"
 
 namespace spinner::examples {
 
@@ -112,6 +112,35 @@ void FlightParams::Serialize(study::Archive* a) {
   VisitFlight(a, vehicle, &stack, &state);
 }
 
+void VisitTurbulence(study::Archive* a, const std::string& prefix, bool has_enabled,
+                     physics::DrydenParams* d) {
+  if (has_enabled) {
+    a->Visit(prefix + ".enabled", &d->enabled);
+  } else {
+    d->enabled = true;
+  }
+  a->Visit(prefix + ".sigma_m_s", &d->sigma_m_s, NonNegative(20.0));
+  a->Visit(prefix + ".length_scale_m", &d->length_scale_m, Positive(1e4));
+  a->Visit(prefix + ".convection_speed_m_s", &d->convection_speed_m_s, Positive(100.0));
+}
+
+FlightParams FlightParams::ForVehicle(const physics::SpinnerParams& v, const study::Config& config) const {
+  FlightParams p = *this;
+  p.vehicle = v;
+  p.stack = diagrams::FlightStackParamsFor(v, physics::SpinnerPlant(v).CalcSteadyYawRate(),
+                                           LoadFlightStackParams(config, v));
+  return p;
+}
+
 study::OneOf Integrators() { return study::OneOf(systems::IntegratorNames()); }
+
+void IntegratorChoice::Serialize(study::Archive* a) {
+  a->Visit("integrator", &name, Integrators());
+  if (a->config().Has("step_s")) a->Visit("step_s", &config.step, Positive(0.01));
+  if (a->config().Has("rtol")) {
+    a->Visit("rtol", &config.variable.rtol, Positive(0.1));
+    config.variable.atol = config.variable.rtol;
+  }
+}
 
 }  // namespace spinner::examples

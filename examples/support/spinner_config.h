@@ -19,8 +19,12 @@
 /// the one a later consistency check trips over. Relations the blocks check with messages that
 /// name no key (the LIO map's voxel, a whole multiple of its leaf) are rules here.
 
+#include <string>
+
+#include "spinner/diagrams/simulator/integrator_factory.h"
 #include "spinner/diagrams/spinner/flight_stack.h"
 #include "spinner/physics/spinner_params.h"
+#include "spinner/physics/wind_field.h"
 #include "spinner/study/archive.h"
 #include "spinner/systems/sensors/state_sensor.h"
 
@@ -42,9 +46,30 @@ struct FlightParams {
   systems::StateSensorParams state;
   /// VisitSpinner and VisitFlight.
   void Serialize(study::Archive* archive);
+  /// The stack flies on its own LIO (estimator: lio).
+  bool lio() const { return stack.estimator == diagrams::FlightStackParams::Estimator::kLio; }
+  /// "lio" or "state_sensor", as results.json says.
+  const char* estimator_name() const { return lio() ? "lio" : "state_sensor"; }
+  /// These, flying `vehicle` instead: the stack loaded from `config` for it, its NMPC model's yaw
+  /// damping from the vehicle's steady spin rate (SpinnerPlant::CalcSteadyYawRate).
+  FlightParams ForVehicle(const physics::SpinnerParams& vehicle, const study::Config& config) const;
 };
+
+/// Dryden turbulence (physics/wind_field.h) under `prefix`: `<prefix>.enabled` (if
+/// `has_enabled`; otherwise it is on), sigma_m_s [3], length_scale_m [3], convection_speed_m_s.
+void VisitTurbulence(study::Archive* archive, const std::string& prefix, bool has_enabled,
+                     physics::DrydenParams* dryden);
 
 /// The integrators a study may name (diagrams/simulator/integrator_factory.h).
 study::OneOf Integrators();
+
+/// A study's integrator: its name at `integrator`, and whichever of `step_s` (the fixed step)
+/// and `rtol` (the tolerance of the variable-step methods, also their atol) its defaults have.
+struct IntegratorChoice {
+  std::string name;
+  systems::IntegratorConfig config;
+  /// `archive` is the map that holds the keys (a study's `study` archive, say).
+  void Serialize(study::Archive* archive);
+};
 
 }  // namespace spinner::examples

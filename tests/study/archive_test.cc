@@ -222,6 +222,38 @@ TEST(ArchiveTest, ASubViewReportsFullKeys) {
             "(0, 100], got 500");
 }
 
+TEST(ArchiveTest, ASubArchiveVisitsKeysRelativeToItsPrefix) {
+  struct Split {
+    Example e;
+    void Serialize(Archive* a) {
+      Archive plant = a->Sub("plant");
+      plant.Visit("mass_kg", &e.mass_kg, Positive(100.0));
+      plant.Visit("start_m", &e.start_m, Between(-1e3, 1e3));
+      Archive open_loop = a->Sub("open_loop");
+      open_loop.Visit("t_end_s", &e.t_end_s, Positive(1000.0));
+      open_loop.Visit("step_s", &e.step_s, Positive(0.1));
+      open_loop.Require({"step_s", "t_end_s"}, e.step_s <= e.t_end_s / 10, "too long a step");
+      Archive study = a->Sub("study");
+      study.Visit("trials", &e.trials, Between(1, 100));
+      study.Visit("integrator", &e.integrator, OneOf({"rk4", "euler"}));
+      study.Visit("waypoints_m", &e.waypoints, Between(-1e3, 1e3), Groups(3, 2, 100));
+      study.Visit("verbose", &e.verbose);
+      study.Visit("address", &e.address, IpAddress());
+    }
+  };
+  // study.key_hex is not visited: the root's Finish sees what the sub-archives visited, and that.
+  EXPECT_EQ(MessageOf([] { Read<Split>(Config::FromDefaults(kDefaults)); }),
+            "study::Archive: config key 'study.key_hex' has no Visit or Check (every key needs its range)");
+  Config c = With("open_loop.t_end_s", "0.001");
+  Archive a(c);
+  Split split;
+  EXPECT_EQ(MessageOf([&] { split.Serialize(&a); }),
+            "--set open_loop.t_end_s=0.001: invalid value for config key 'open_loop.t_end_s': too long a step");
+  Archive b(Config::FromDefaults(kDefaults));
+  split.Serialize(&b);
+  EXPECT_EQ(b.entries()[2].key, "open_loop.t_end_s");
+}
+
 TEST(ArchiveTest, RangesAndLengthsPrint) {
   EXPECT_EQ(Positive(2.5).ToString(), "(0, 2.5]");
   EXPECT_EQ(NonNegative(1).ToString(), "[0, 1]");

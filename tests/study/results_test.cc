@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "tests/test_utilities/temp_dir.h"
@@ -217,6 +218,10 @@ TEST(ResultsTest, CopiesAreIndependentAndWriteErrorsNameTheFile) {
 TEST(ResultsTest, NullForAFigureThatDoesNotApplyAndLiteralKeys) {
   Results r;
   r.SetNull("drift_pct");
+  r.Set("ate_m", std::optional<double>());
+  r.Set("goal", std::optional<bool>(true));
+  EXPECT_TRUE(r.json().at("ate_m").is_null());
+  EXPECT_TRUE(r.json().at("goal").get<bool>());
   r.SetAt({"sphere_coverage", "spinning_9.3", "0.1"}, 0.25);
   r.SetAt({"sphere_coverage", "spinning_9.3", "1"}, 0.5);
   EXPECT_TRUE(r.json().at("drift_pct").is_null());

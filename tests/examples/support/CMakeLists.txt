@@ -4,6 +4,7 @@ spinner_test(NAME examples_support_test
     flight_config_test.cc
     plot_study_test.cc
     step_response_test.cc
+    recovery_test.cc
     scene_clearance_test.cc
     forest_route_test.cc
     grid_planner_test.cc

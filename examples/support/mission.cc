@@ -1,0 +1,104 @@
+#include "examples/support/mission.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "examples/support/scene_clearance.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/study/csv_table.h"
+
+namespace spinner::examples {
+
+MissionWorld MakeMissionWorld(const std::string& scene, const Eigen::Matrix3Xd& garage_waypoints,
+                              const Eigen::Vector2d& forest_start, const Eigen::Vector2d& forest_goal,
+                              const ForestRouteOptions& route, const physics::WindFieldParams& forest_wind) {
+  MissionWorld w;
+  if (scene == "garage") {
+    w.scene = physics::MakeGarage(physics::GarageOptions{});
+    w.waypoints = garage_waypoints;
+  } else if (scene == "forest") {
+    physics::ForestOptions f;
+    f.clearing_radius_m = 3.0;
+    f.clear_x_m = forest_start.x();
+    f.clear_y_m = forest_start.y();
+    w.scene = physics::MakeForest(f);
+    w.waypoints = PlanForestRoute(w.scene, f, forest_start, forest_goal, route);
+    w.wind = forest_wind;
+  } else {
+    throw std::invalid_argument("MakeMissionWorld: unknown scene '" + scene + "' (garage or forest)");
+  }
+  return w;
+}
+
+MissionOutcome EvaluateMission(const FlightTrace& r, const systems::planning::Trajectory& trajectory,
+                               const Eigen::Matrix3Xd& waypoints, const physics::Scene& scene,
+                               double tolerance_m) {
+  MissionOutcome m;
+  const SceneClearance clearance(scene);
+  m.waypoint_miss_m.assign(static_cast<size_t>(waypoints.cols()), 1e9);
+  m.min_clearance_m = 1e9;
+  const double t0 = trajectory.start_time(), t1 = trajectory.end_time();
+  for (size_t k = 0; k < r.t.size(); ++k) {
+    const Eigen::Vector3d p(r.true_x[k], r.true_y[k], r.true_z[k]);
+    m.clearance_m.push_back(clearance.Distance(p, 5.0));
+    m.min_clearance_m = std::min(m.min_clearance_m, m.clearance_m.back());
+    for (Eigen::Index i = 0; i < waypoints.cols(); ++i) {
+      double& miss = m.waypoint_miss_m[static_cast<size_t>(i)];
+      miss = std::min(miss, (p - waypoints.col(i)).norm());
+    }
+    if (r.t[k] >= t0 && r.t[k] <= t1) {
+      m.max_tracking_error_m = std::max(m.max_tracking_error_m.value_or(0.0), r.tracking_error[k]);
+    }
+  }
+  for (const double miss : m.waypoint_miss_m) m.waypoints_passed += miss <= tolerance_m ? 1 : 0;
+  m.complete = m.waypoints_passed == static_cast<int>(waypoints.cols());
+  // The reference's length over the flown part (sampled finely).
+  const double end = r.t.empty() ? t0 : r.t.back();
+  const double t_fly_end = std::clamp(end, t0, t1);
+  m.truncated = end < t1;
+  Eigen::Vector3d prev = trajectory.Eval(t0).position;
+  for (double t = t0 + 0.01; t <= t_fly_end + 1e-9; t += 0.01) {
+    const Eigen::Vector3d p = trajectory.Eval(t).position;
+    m.path_length_m += (p - prev).norm();
+    prev = p;
+  }
+  m.duration_s = t_fly_end - t0;
+  m.ate_m = r.EstimationRms();
+  m.end_point_error_m = r.estimation_error.empty() ? 0.0 : r.estimation_error.back();
+  if (m.path_length_m >= 1.0) m.drift_pct = 100.0 * m.end_point_error_m / m.path_length_m;
+  return m;
+}
+
+void WriteMissionFiles(study::Results* results, const std::filesystem::path& dir, const std::string& tag,
+                       const FlightTrace& r, const MissionOutcome& outcome, const std::vector<Eigen::Vector3f>& map) {
+  study::CsvTable trajectories, top;
+  for (const char* name : {"t", "ref_x_m", "ref_y_m", "ref_z_m", "est_x_m", "est_y_m", "est_z_m", "true_x_m",
+                           "true_y_m", "true_z_m", "estimation_error_m", "tracking_error_m"}) {
+    trajectories.Add(name, r.Column(name));
+  }
+  trajectories.Add("clearance_m", outcome.clearance_m);
+  for (const char* name : {"lio_matched", "lio_residual_m", "yaw_rate_rad_s"}) trajectories.Add(name, r.Column(name));
+  trajectories.Write(dir / ("trajectories" + tag + ".csv"));
+  const double z_lo = *std::min_element(r.ref_z.begin(), r.ref_z.end()) - 0.8;
+  const double z_hi = *std::max_element(r.ref_z.begin(), r.ref_z.end()) + 0.8;
+  std::vector<double> map_x, map_y;
+  for (const Eigen::Vector3f& p : map) {
+    if (p.z() < z_lo || p.z() > z_hi) continue;
+    map_x.push_back(p.x());
+    map_y.push_back(p.y());
+  }
+  top.Add("map_x_m", map_x);
+  top.Add("map_y_m", map_y);
+  for (const char* name : {"ref_x_m", "ref_y_m", "est_x_m", "est_y_m", "true_x_m", "true_y_m"}) {
+    top.Add(name, r.Column(name));
+  }
+  top.Write(dir / ("top_view" + tag + ".csv"));
+  results->AddFigure({"top_view" + tag + ".png", "top_view" + tag + ".csv", "t", top.names(),
+                      "LIO map at flight height (top view), reference, estimated and true paths", "", "", false,
+                      false, "map"});
+  results->AddFigure({"estimation_error" + tag + ".png", "trajectories" + tag + ".csv", "t",
+                      {"estimation_error_m", "tracking_error_m"},
+                      "Estimation error |p_est - p_true| and tracking error |p_true - p_ref|", "t [s]", "error [m]"});
+}
+
+}  // namespace spinner::examples
