@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "examples/support/flight_config.h"
+#include "examples/support/spinner_hover.h"
 #include "spinner/physics/spinner_plant.h"
 
 namespace spinner::examples {
@@ -105,6 +106,28 @@ void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
     *stack = LoadFlightStackParams(a->config(), vehicle);
     *state = LoadStateSensorParams(a->config());
   });
+}
+
+void VisitHoverController(study::Archive* archive, const std::string& prefix,
+                          const physics::SpinnerParams& vehicle, systems::HoverControllerParams* c) {
+  study::Archive sub = archive->Sub(prefix);
+  study::Archive* a = &sub;
+  *c = HoverControllerParamsFor(vehicle);
+  const study::Range gain = NonNegative(1e3), speed = Positive(50.0);  // 1/s, m/s
+  a->Visit("position_gain_1_s", &c->position_gain_1_s, gain);
+  a->Visit("velocity_gain_1_s", &c->velocity_gain_1_s, gain);
+  a->Visit("max_speed_m_s", &c->max_speed_m_s, speed);
+  a->Visit("altitude_gain_1_s", &c->altitude_gain_1_s, gain);
+  a->Visit("climb_rate_gain_1_s", &c->climb_rate_gain_1_s, gain);
+  a->Visit("altitude_integral_gain", &c->altitude_integral_gain, gain);
+  a->Visit("max_climb_rate_m_s", &c->max_climb_rate_m_s, speed);
+  a->Visit("max_integral_accel_m_s2", &c->max_integral_accel_m_s2, NonNegative(100.0));
+  a->Visit("integral_band_m", &c->integral_band_m, Positive(100.0));
+  a->Visit("max_tilt_rad", &c->max_tilt_rad, Positive(1.5));
+  a->Visit("attitude_frequency_rad_s", &c->attitude_frequency_rad_s, Positive(1e3));
+  a->Visit("attitude_damping", &c->attitude_damping, Positive(10.0));
+  a->RequireValid({"max_speed_m_s", "max_tilt_rad"}, "the hover controller's own check",
+                  [c] { systems::ValidateHoverControllerParams(*c); });
 }
 
 void FlightParams::Serialize(study::Archive* a) {

@@ -26,6 +26,7 @@
 #include "spinner/physics/spinner_params.h"
 #include "spinner/physics/wind_field.h"
 #include "spinner/study/archive.h"
+#include "spinner/systems/controllers/hover_controller.h"
 #include "spinner/systems/sensors/state_sensor.h"
 
 namespace spinner::examples {
@@ -38,6 +39,12 @@ void VisitSpinner(study::Archive* archive, physics::SpinnerParams* vehicle);
 /// then `*stack` (for `vehicle`) and `*state`.
 void VisitFlight(study::Archive* archive, const physics::SpinnerParams& vehicle,
                  diagrams::FlightStackParams* stack, systems::StateSensorParams* state);
+
+/// The hover controller's gains (systems/controllers/hover_controller.h) under `prefix`
+/// (position_gain_1_s, ..., attitude_damping: the field names), its vehicle fields from
+/// `vehicle` (HoverControllerParamsFor, spinner_hover.h).
+void VisitHoverController(study::Archive* archive, const std::string& prefix,
+                          const physics::SpinnerParams& vehicle, systems::HoverControllerParams* controller);
 
 /// What every flying study reads: the vehicle, its flight stack and the state feed.
 struct FlightParams {

@@ -45,6 +45,24 @@ TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
   }
 }
 
+// A run cut before the trajectory starts has no path: no drift figure (a ratio over ~0 m),
+// and a shortened run assesses none of the mission's goals.
+TEST(NavigateExampleTest, AShortRunReportsNoDriftAndAssessesNoGoal) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-short";
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  ASSERT_EQ(RunStudy("--set mission.max_time_s=1 --out " + out.string(), out / "log.txt"), 0)
+      << ReadFile(out / "log.txt");
+  std::ifstream in(out / "results.json");
+  const auto r = nlohmann::json::parse(in);
+  EXPECT_TRUE(r.at("truncated").get<bool>());
+  EXPECT_EQ(r.at("path_length_m").get<double>(), 0.0);
+  EXPECT_EQ(r.at("duration_s").get<double>(), 0.0);
+  EXPECT_TRUE(r.at("drift_pct").is_null());
+  EXPECT_TRUE(r.at("max_tracking_error_m").is_null());  // no sample after the trajectory's start
+  for (const auto& [goal, value] : r.at("goals").items()) EXPECT_TRUE(value.is_null()) << goal;
+}
+
 TEST(NavigateExampleTest, ABadSceneOrEstimatorIsNamedAndExitsWithStatusTwo) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-bad";
   std::filesystem::create_directories(out);
