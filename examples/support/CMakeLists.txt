@@ -9,6 +9,8 @@ spinner_library(NAME spinner_examples_support INTERNAL
     simulated_flight.cc
     recovery.cc
     mission.cc
+    plate_fit.cc
+    spin_up.cc
     step_response.cc
     integration_problem.cc
     spinner_hover.cc

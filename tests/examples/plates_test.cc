@@ -50,6 +50,10 @@ TEST(PlatesExampleTest, SteadyYawRatesMatchThePaper) {
   EXPECT_GT(fit.at("swirl_ratio").get<double>(), 0.0);
   EXPECT_TRUE(fit.at("meaning").contains("crossflow_drag_coeff"));
   EXPECT_TRUE(fit.at("meaning").contains("swirl_ratio"));
+  // The fit reports its own convergence, not a sentinel.
+  EXPECT_TRUE(fit.at("converged").get<bool>()) << fit.at("stop_reason");
+  EXPECT_GT(fit.at("iterations").get<int>(), 0);
+  EXPECT_LT(fit.at("iterations").get<int>(), 60);
   // It hovered at 1 m.
   for (const char* w : widths) {
     EXPECT_NEAR(r["flights"][w]["final_altitude_m"].get<double>(), 1.0, 0.02) << w;

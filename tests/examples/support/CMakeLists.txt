@@ -5,6 +5,8 @@ spinner_test(NAME examples_support_test
     plot_study_test.cc
     step_response_test.cc
     recovery_test.cc
+    plate_fit_test.cc
+    spin_up_test.cc
     scene_clearance_test.cc
     forest_route_test.cc
     grid_planner_test.cc
