@@ -19,5 +19,7 @@ spinner_library(NAME spinner_examples_support INTERNAL
     grid_planner.cc
     sphere_grid.cc
     fov_metrics.cc
-  DEPS spinner_study nlohmann_json::nlohmann_json spinner_simulator spinner_physics spinner_systems_primitives
-       spinner_systems_controllers spinner_diagrams_spinner)
+    fov_runs.cc
+  DEPS spinner_study nlohmann_json::nlohmann_json spinner_simulator spinner_diagrams spinner_physics
+       spinner_systems_primitives spinner_systems_sensors spinner_systems_controllers spinner_systems_planning
+       spinner_diagrams_spinner)

@@ -51,4 +51,25 @@ int EqualAreaSphereGrid::CellOf(const Eigen::Vector3d& d) const {
   return first_[static_cast<size_t>(i)] + k;
 }
 
+physics::TriangleMesh MakeInwardSphere(double r, int n_lon, int n_lat) {
+  physics::TriangleMesh m{"sphere", {}, {}, 0.9f};
+  for (int i = 0; i <= n_lat; ++i) {
+    const double theta = kPi * i / n_lat;
+    for (int j = 0; j < n_lon; ++j) {
+      const double phi = 2 * kPi * j / n_lon;
+      m.vertices.emplace_back(static_cast<float>(r * std::sin(theta) * std::cos(phi)),
+                              static_cast<float>(r * std::sin(theta) * std::sin(phi)),
+                              static_cast<float>(r * std::cos(theta)));
+    }
+  }
+  for (int i = 0; i < n_lat; ++i) {
+    for (int j = 0; j < n_lon; ++j) {
+      const int a = i * n_lon + j, b = i * n_lon + (j + 1) % n_lon, c = a + n_lon, d = b + n_lon;
+      m.triangles.emplace_back(a, c, d);
+      m.triangles.emplace_back(a, d, b);
+    }
+  }
+  return m;
+}
+
 }  // namespace spinner::examples

@@ -12,10 +12,15 @@
 /// rounding error carried to the next collar, and the collar boundaries are
 /// then moved so that each collar's area is exactly m_i cells.
 /// Cell 0 is the north cap (+z), cell N-1 the south cap.
+///
+/// MakeInwardSphere: the closed UV sphere the fov study puts its sensor in, so that every beam
+/// returns.
 
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "spinner/physics/scene.h"
 
 namespace spinner::examples {
 
@@ -40,5 +45,9 @@ class EqualAreaSphereGrid {
   std::vector<int> cells_;    // per collar
   std::vector<int> first_;    // first cell index per collar
 };
+
+/// A closed UV sphere of radius `radius_m` about the origin, its triangles facing in: n_lat
+/// rings of n_lon quads from pole to pole (named "sphere", reflectivity 0.9).
+physics::TriangleMesh MakeInwardSphere(double radius_m, int n_lon, int n_lat);
 
 }  // namespace spinner::examples

@@ -70,6 +70,21 @@ TEST(ConfigErrorsTest, TrackChecksEveryKeyBeforeItFlies) {
   ExpectRefused("track", "--set study.laps=0", "study.laps", "--set study.laps=0");
 }
 
+TEST(ConfigErrorsTest, EveryStudyRangeChecksItsKeys) {
+  // A voxel of 1e308 m would cover the whole garage in one voxel and report a coverage of 1.
+  ExpectRefused("fov", "--set garage.voxel_m=1e308", "garage.voxel_m", "--set garage.voxel_m=1e308");
+  ExpectRefused("fov", "--set sphere.radius_m=100", "sphere.radius_m", "--set sphere.radius_m=100");
+  ExpectRefused("gust", "--set study.integrator=rk5", "study.integrator", "--set study.integrator=rk5");
+  ExpectRefused("gust", "--set study.duration_s=4", "study.duration_s", "--set study.duration_s=4");
+  ExpectRefused("plates", "--set study.widths_mm=[20,30,300]", "study.widths_mm", "--set study.widths_mm=[20,30,300]");
+  ExpectRefused("plates", "--set controller.attitude_damping=0", "controller.attitude_damping",
+                "--set controller.attitude_damping=0");
+  ExpectRefused("navigate", "--set mission.garage_waypoints_m=[1,2,3,4]", "mission.garage_waypoints_m",
+                "--set mission.garage_waypoints_m=[1,2,3,4]");
+  ExpectRefused("navigate", "--set forest_wind.sigma_m_s=[1,2]", "forest_wind.sigma_m_s",
+                "--set forest_wind.sigma_m_s=[1,2]");
+}
+
 TEST(ConfigErrorsTest, HelpExamplesNameRealKeys) {
   const auto log = std::filesystem::temp_directory_path() / "spinner-config-errors-help.log";
   ASSERT_EQ(::spinner::testing::RunStudyBinary("spinner-track", "--help", log), 0);
