@@ -10,8 +10,10 @@
 // body also runs under Simbody's own integrators at accuracy = tol, on the same body and
 // initial state. spinner_hover is the SPINNER vehicle (its `spinner:` configuration, as in
 // spinner-plates) in a steady spinning hover under the hover controller; it has no Simbody
-// peer (problems.spinner_hover.best_ratio_note) and no events (reinitializations 0). A method's tighter tolerances are skipped (problems.NAME.skipped) once a run
-// is predicted to exceed study.max_run_wall_s; solver failures go to problems.NAME.failures.
+// peer (problems.spinner_hover.best_ratio_note) and no events (reinitializations 0). A
+// method's tighter tolerances are skipped (problems.NAME.skipped) once a run is predicted to
+// exceed study.max_run_wall_s; solver failures go to problems.NAME.failures
+// (examples/support/integrator_sweep.h).
 //
 // results.json, per problem NAME:
 //   problems.NAME.METHOD                [{tol, error, rhs_evals, steps, wall_s, ...}]
@@ -26,31 +28,23 @@
 // and NAME_wall.png are drawn by tools/plot_study.py.
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <functional>
-#include <map>
 #include <memory>
 #include <string>
-#include <utility>
 #include <vector>
 
+#include "examples/support/integration_problems.h"
+#include "examples/support/integrator_sweep.h"
+#include "examples/support/spinner_config.h"
 #include "spinner/diagrams/simulator/integrator_factory.h"
-#include "spinner/study/config_values.h"
-#include "spinner/study/csv_writer.h"
-#include "examples/support/integration_problem.h"
 #include "spinner/study/progress_bar.h"
-#include "spinner/study/results.h"
 #include "spinner/study/study_options.h"
-#include "spinner/physics/simbody_native_run.h"
-#include "spinner/physics/spinner_params.h"
 
 namespace spinner {
 namespace {
 
-using study::Config;
+using study::Between;
+using study::NonNegative;
 using study::Positive;
-using examples::IntegrationProblem;
-using examples::RunMeasurement;
 
 constexpr const char* kStudyYaml = R"(study:
   short: false            # the CI variant: short.* replaces tolerances, repeats and durations
@@ -114,337 +108,133 @@ problems:
     settle_s: 0.0         # > 0: first fly this long (rtol 1e-12) from the trim, then t = 0
 )";
 
-const study::StudySpec& Spec() {
-  static const study::StudySpec spec{
-      "integrators",
-      "Integrator accuracy study: error, right-hand-side evaluations, steps and wall time of "
-      "every integrator at every tolerance, on a harmonic oscillator (closed form), a "
-      "torque-free asymmetric rigid body (a Simbody body in Spinner's Simulator, against "
-      "Simbody's own integrators) and the SPINNER vehicle spinning in hover under its hover "
-      "controller.",
-      std::string(physics::DefaultSpinnerYaml()) + kStudyYaml};
-  return spec;
-}
+const study::StudySpec kSpec{
+    "integrators",
+    "Integrator accuracy study: error, right-hand-side evaluations, steps and wall time of every integrator at "
+    "every tolerance, on a harmonic oscillator (closed form), a torque-free asymmetric rigid body (a Simbody body in "
+    "Spinner's Simulator, against Simbody's own integrators) and the SPINNER vehicle spinning in hover under its "
+    "hover controller.",
+    std::string(physics::DefaultSpinnerYaml()) + kStudyYaml};
 
-bool IsSundials(const std::string& m) { return m.rfind("cvode-", 0) == 0 || m.rfind("arkode-", 0) == 0; }
-bool IsFixedStep(const std::string& m) { return m == "rk4" || m == "euler"; }
-
-Eigen::Vector3d Vec3(const study::Config& c, const std::string& key) {
-  const std::vector<double> v = c.GetDoubles(key);
-  if (v.size() != 3) c.ThrowInvalid(key, "needs 3 values");
-  return Eigen::Vector3d(v[0], v[1], v[2]);
-}
-
-// The enabled keys of a map of booleans, each checked against `known`.
-std::vector<std::string> Enabled(const study::Config& c, const std::string& map,
-                                 const std::vector<std::string>& known) {
+// The enabled ones of a map of booleans, in the order of the defaults; each must be in `known`.
+std::vector<std::string> VisitEnabled(study::Archive* a, const std::string& map,
+                                      const std::vector<std::string>& known) {
   std::vector<std::string> names;
-  for (const std::string& name : c.Sub(map).Keys()) {
-    if (std::find(known.begin(), known.end(), name) == known.end()) {
-      c.ThrowInvalid(map + "." + name, "is not a known integrator");
-    }
-    if (c.GetBool(map + "." + name)) names.push_back(name);
+  for (const std::string& name : a->config().Sub(map).Keys()) {
+    bool enabled = false;
+    a->Visit(map + "." + name, &enabled);
+    a->Require(map + "." + name, std::find(known.begin(), known.end(), name) != known.end(),
+               "is not a known integrator");
+    if (enabled) names.push_back(name);
   }
   return names;
 }
 
-std::vector<std::unique_ptr<IntegrationProblem>> Problems(const study::Config& c, bool short_run) {
-  std::vector<std::unique_ptr<IntegrationProblem>> problems;
-  auto duration = [&](const std::string& p) {
-    return short_run ? study::Positive(c, "short.duration_s") : study::Positive(c, "problems." + p + ".duration_s");
-  };
-  if (c.GetBool("problems.oscillator.enabled")) {
-    const study::Config o = c.Sub("problems.oscillator");
-    examples::OscillatorParams p;
-    p.mass_kg = study::Positive(o, "mass_kg");
-    p.stiffness_n_m = study::Positive(o, "stiffness_n_m");
-    p.damping_n_s_m = o.GetDouble("damping_n_s_m");
-    if (p.damping_n_s_m < 0.0) o.ThrowInvalid("damping_n_s_m", "must be >= 0");
-    p.x0_m = o.GetDouble("x0_m");
-    p.v0_m_s = o.GetDouble("v0_m_s");
-    p.duration_s = duration("oscillator");
-    problems.push_back(examples::MakeOscillatorProblem(p));
-  }
-  if (c.GetBool("problems.rigid_body.enabled")) {
-    const study::Config b = c.Sub("problems.rigid_body");
-    examples::RigidBodyParams p;
-    p.mass_kg = study::Positive(b, "mass_kg");
-    p.inertia_kg_m2 = Vec3(b, "inertia_kg_m2");
-    if (!(p.inertia_kg_m2.minCoeff() > 0.0)) b.ThrowInvalid("inertia_kg_m2", "must be positive");
-    p.w0_body_rad_s = Vec3(b, "w0_body_rad_s");
-    if (!(p.w0_body_rad_s.norm() > 0.0)) b.ThrowInvalid("w0_body_rad_s", "must be non-zero");
-    p.rotation_vector0_rad = Vec3(b, "rotation_vector0_rad");
-    p.p0_m = Vec3(b, "p0_m");
-    p.v0_m_s = Vec3(b, "v0_m_s");
-    p.duration_s = duration("rigid_body");
-    problems.push_back(examples::MakeRigidBodyProblem(p));
-  }
-  if (c.GetBool("problems.spinner_hover.enabled")) {
-    const study::Config h = c.Sub("problems.spinner_hover");
-    examples::SpinnerHoverParams p;
-    p.vehicle = physics::LoadSpinnerParams(c.Sub("spinner"));
-    p.altitude_m = study::Positive(h, "altitude_m");
-    p.steady_spin = h.GetBool("steady_spin");
-    p.yaw_rate_rad_s = h.GetDouble("yaw_rate_rad_s");
-    if (!p.steady_spin && p.yaw_rate_rad_s == 0.0) h.ThrowInvalid("yaw_rate_rad_s", "must be non-zero");
-    p.settle_s = h.GetDouble("settle_s");
-    if (p.settle_s < 0.0) h.ThrowInvalid("settle_s", "must be >= 0");
-    p.duration_s = short_run ? study::Positive(c, "short.spinner_hover_duration_s")
-                             : study::Positive(h, "duration_s");
-    problems.push_back(examples::MakeSpinnerHoverProblem(p));
-  }
-  return problems;
-}
+struct IntegratorsConfig {
+  bool short_run = false;
+  examples::SweepOptions sweep;
+  double roundoff_floor = 0;
+  examples::ReferenceOptions reference;
+  bool oscillator_on = true, rigid_body_on = true, hover_on = true;
+  examples::OscillatorParams oscillator;
+  examples::RigidBodyParams rigid_body;
+  examples::SpinnerHoverParams hover;
 
-study::Results Row(const RunMeasurement& r) {
-  study::Results row;
-  row.Set("tol", r.tol);
-  row.Set("error", r.error);
-  row.Set("rhs_evals", r.rhs_evals);
-  row.Set("steps", r.steps);
-  row.Set("wall_s", r.wall_s);
-  row.Set("timed_runs", r.repeats);
-  if (r.step_s > 0.0) row.Set("step_s", r.step_s);
-  if (r.capped) row.Set("capped", true);
-  row.Set("error_test_failures", r.error_test_failures);
-  row.Set("projections", r.projections);
-  row.Set("reinitializations", r.reinitializations);
-  row.Set("norm_drift", r.norm_drift);
-  return row;
-}
+  void Serialize(study::Archive* a) {
+    examples::VisitSpinner(a, &hover.vehicle);
+    study::Archive s = a->Sub("study"), sh = a->Sub("short");
+    std::vector<double> tolerances, short_tolerances;
+    int repeats = 0, short_repeats = 0;
+    double min_timing_s = 0, short_s = 0, short_hover_s = 0;
+    const study::Range tolerance{0.0, 1.0, true, true};
+    s.Visit("short", &short_run);
+    s.Visit("repeats", &repeats, Between(1, 1000));
+    s.Visit("min_timing_s", &min_timing_s, NonNegative(100.0));
+    s.Visit("tolerances", &tolerances, tolerance, study::Lengths(1, 32));
+    s.Visit("roundoff_floor", &roundoff_floor, Positive(1e-3));
+    s.Visit("max_run_wall_s", &sweep.max_run_wall_s, Positive(1e4));
+    sh.Visit("tolerances", &short_tolerances, tolerance, study::Lengths(1, 32));
+    sh.Visit("repeats", &short_repeats, Between(1, 1000));
+    sh.Visit("duration_s", &short_s, Positive(1e3));
+    sh.Visit("spinner_hover_duration_s", &short_hover_s, Positive(1e3));
+    sweep.tolerances = short_run ? short_tolerances : tolerances;
+    std::sort(sweep.tolerances.rbegin(), sweep.tolerances.rend());  // loosest first
+    sweep.timing.repeats = short_run ? short_repeats : repeats;
+    sweep.timing.min_total_s = short_run ? 0.0 : min_timing_s;
+    sweep.methods = VisitEnabled(a, "integrators", systems::IntegratorNames());
+    sweep.natives =
+        VisitEnabled(a, "simbody_integrators", {"simbody-rk-merson", "simbody-rk-feldberg", "simbody-cpodes-bdf"});
+    a->Visit("fixed_step.calibration_steps_per_s", &sweep.calibration_steps_per_s, Positive(1e6));
+    a->Visit("fixed_step.max_steps_per_s", &sweep.max_steps_per_s, Positive(1e8));
+    std::vector<std::string> sundials;
+    for (const std::string& m : systems::IntegratorNames()) {
+      if (examples::IsSundialsMethod(m)) sundials.push_back(m);
+    }
+    study::Archive r = a->Sub("reference");
+    r.Visit("integrator", &reference.integrator, sundials);
+    sundials.push_back("");
+    r.Visit("check_integrator", &reference.check_integrator, sundials);  // or none
+    r.Visit("rtol", &reference.rtol, Positive(1e-3));
+    study::Archive o = a->Sub("problems.oscillator");
+    o.Visit("enabled", &oscillator_on);
+    o.Visit("duration_s", &oscillator.duration_s, Positive(1e4));
+    o.Visit("mass_kg", &oscillator.mass_kg, Positive(1e3));
+    o.Visit("stiffness_n_m", &oscillator.stiffness_n_m, Positive(1e6));
+    o.Visit("damping_n_s_m", &oscillator.damping_n_s_m, NonNegative(1e4));
+    o.Visit("x0_m", &oscillator.x0_m, Between(-1e3, 1e3));
+    o.Visit("v0_m_s", &oscillator.v0_m_s, Between(-1e3, 1e3));
+    study::Archive b = a->Sub("problems.rigid_body");
+    b.Visit("enabled", &rigid_body_on);
+    b.Visit("duration_s", &rigid_body.duration_s, Positive(1e4));
+    b.Visit("mass_kg", &rigid_body.mass_kg, Positive(1e3));
+    b.Visit("inertia_kg_m2", &rigid_body.inertia_kg_m2, Positive(1e3));
+    b.Visit("w0_body_rad_s", &rigid_body.w0_body_rad_s, Between(-1e3, 1e3));
+    b.Require("w0_body_rad_s", rigid_body.w0_body_rad_s.norm() > 0.0, "must be non-zero");
+    b.Visit("rotation_vector0_rad", &rigid_body.rotation_vector0_rad, Between(-10.0, 10.0));
+    b.Visit("p0_m", &rigid_body.p0_m, Between(-1e3, 1e3));
+    b.Visit("v0_m_s", &rigid_body.v0_m_s, Between(-1e3, 1e3));
+    study::Archive h = a->Sub("problems.spinner_hover");
+    h.Visit("enabled", &hover_on);
+    h.Visit("duration_s", &hover.duration_s, Positive(1e4));
+    h.Visit("altitude_m", &hover.altitude_m, Positive(100.0));
+    h.Visit("steady_spin", &hover.steady_spin);
+    h.Visit("yaw_rate_rad_s", &hover.yaw_rate_rad_s, Between(-300.0, 300.0));
+    h.Require("yaw_rate_rad_s", hover.steady_spin || hover.yaw_rate_rad_s != 0.0, "must be non-zero");
+    h.Visit("settle_s", &hover.settle_s, NonNegative(1e3));
+    if (short_run) {  // the CI variant: short.* replaces the durations
+      oscillator.duration_s = rigid_body.duration_s = short_s;
+      hover.duration_s = short_hover_s;
+    }
+  }
+};
 
-int Run(const study::StudyOptions& options) {
-  const study::Config& config = options.config();
+void Run(const study::StudyOptions& options, const IntegratorsConfig& c, study::Results* results) {
   const auto study_start = std::chrono::steady_clock::now();
-  const bool short_run = config.GetBool("study.short");
-  const std::string mode = short_run ? "short" : "study";
-  std::vector<double> tolerances = config.GetDoubles(mode + ".tolerances");
-  std::sort(tolerances.rbegin(), tolerances.rend());
-  for (double tol : tolerances) {
-    if (!(tol > 0.0 && tol < 1.0)) config.ThrowInvalid(mode + ".tolerances", "must be in (0, 1)");
-  }
-  examples::Timing timing;
-  timing.repeats = config.GetInt(mode + ".repeats");
-  if (timing.repeats < 1) config.ThrowInvalid(mode + ".repeats", "must be >= 1");
-  timing.min_total_s = short_run ? 0.0 : config.GetDouble("study.min_timing_s");
-  if (timing.min_total_s < 0.0) config.ThrowInvalid("study.min_timing_s", "must be >= 0");
-  const int repeats = timing.repeats;
-  const double floor = study::Positive(config, "study.roundoff_floor");
-  const double budget_s = study::Positive(config, "study.max_run_wall_s");
-  const std::vector<std::string> methods =
-      Enabled(config, "integrators", systems::IntegratorNames());
-  const std::vector<std::string> natives = Enabled(
-      config, "simbody_integrators", {"simbody-rk-merson", "simbody-rk-feldberg", "simbody-cpodes-bdf"});
-  examples::ReferenceOptions ref_options;
-  ref_options.integrator = config.GetString("reference.integrator");
-  ref_options.check_integrator = config.GetString("reference.check_integrator");
-  ref_options.rtol = study::Positive(config, "reference.rtol");
-  if (!IsSundials(ref_options.integrator)) {
-    config.ThrowInvalid("reference.integrator", "must be a SUNDIALS integrator");
-  }
-  if (!ref_options.check_integrator.empty() && !IsSundials(ref_options.check_integrator)) {
-    config.ThrowInvalid("reference.check_integrator", "must be a SUNDIALS integrator or empty");
-  }
-  const double cal_per_s = study::Positive(config, "fixed_step.calibration_steps_per_s");
-  const double max_per_s = study::Positive(config, "fixed_step.max_steps_per_s");
-  const auto problems = Problems(config, short_run);
-
-  study::Results results;
-  results.Set("short", short_run);
-  results.Set("tolerances", tolerances);
-  results.Set("repeats", repeats);
-  results.Set("min_timing_s", timing.min_total_s);
-  const double total_runs = static_cast<double>(problems.size() * (methods.size() + natives.size()) *
-                                                tolerances.size());
+  std::vector<std::unique_ptr<examples::IntegrationProblem>> problems;
+  if (c.oscillator_on) problems.push_back(examples::MakeOscillatorProblem(c.oscillator));
+  if (c.rigid_body_on) problems.push_back(examples::MakeRigidBodyProblem(c.rigid_body));
+  if (c.hover_on) problems.push_back(examples::MakeSpinnerHoverProblem(c.hover));
+  results->Set("short", c.short_run);
+  results->Set("tolerances", c.sweep.tolerances);
+  results->Set("repeats", c.sweep.timing.repeats);
+  results->Set("min_timing_s", c.sweep.timing.min_total_s);
+  const examples::SweepOptions& s = c.sweep;
+  const double total_runs = static_cast<double>(problems.size() * (s.methods.size() + s.natives.size()) *
+                                                s.tolerances.size());
   study::ProgressBar bar("integrators (runs)", total_runs, !options.quiet());
-  double runs_done = 0.0;
-
+  double runs_before = 0.0, runs_here = 0.0;
   for (const auto& problem : problems) {
-    const std::string key = "problems." + problem->name();
-    const examples::ReferenceSolution ref = problem->CalcReference(ref_options);
-    const bool has_native = problem->native_spec() != nullptr;
-    std::vector<std::string> measured;  // method_id -> name
-    std::map<std::string, std::vector<RunMeasurement>> rows;
-    std::vector<RunMeasurement> sundials, simbody;
-    auto record = [&](const std::string& m, const RunMeasurement& r) {
-      if (rows[m].empty()) measured.push_back(m);
-      rows[m].push_back(r);
-      if (IsSundials(m)) sundials.push_back(r);
-      if (!IsSundials(m) && !IsFixedStep(m)) simbody.push_back(r);
-    };
-    auto failed = [&](const std::string& m, double tol, const std::exception& e) {
-      study::Results f;
-      f.Set("method", m);
-      f.Set("tol", tol);
-      f.Set("message", e.what());
-      results.Append(key + ".failures", f);
-    };
-
-    // Tolerances loosest first; a method's tighter ones are skipped once its next run is
-    // predicted (from its last two) to exceed the wall-time budget.
-    auto sweep = [&](const std::string& m, const std::function<RunMeasurement(double)>& measure) {
-      double last = 0.0, before_last = 0.0;
-      for (double tol : tolerances) {
-        const double growth = before_last > 0.0 ? std::max(1.0, last / before_last) : 1.0;
-        if (last * growth > budget_s) {
-          study::Results skip;
-          skip.Set("method", m);
-          skip.Set("tol", tol);
-          skip.Set("predicted_wall_s", last * growth);
-          results.Append(key + ".skipped", skip);
-        } else {
-          try {
-            const RunMeasurement r = measure(tol);
-            record(m, r);
-            before_last = std::exchange(last, r.wall_s);
-          } catch (const std::exception& e) {
-            failed(m, tol, e);
-          }
-        }
-        bar.Update(runs_done += 1.0);
-      }
-    };
-    for (const std::string& m : methods) {
-      if (IsFixedStep(m)) {
-        const double t = problem->duration_s();
-        try {
-          for (const RunMeasurement& r : examples::MeasureFixedStep(
-                   *problem, ref, m, m == "rk4" ? 4 : 1, tolerances, std::llround(cal_per_s * t),
-                   std::llround(max_per_s * t), timing)) {
-            record(m, r);
-          }
-        } catch (const std::exception& e) {
-          failed(m, 0.0, e);
-        }
-        bar.Update(runs_done += static_cast<double>(tolerances.size()));
-      } else {
-        sweep(m, [&](double tol) { return examples::MeasureSpinner(*problem, ref, m, tol, 0.0, timing); });
-      }
-    }
-    for (const std::string& m : has_native ? natives : std::vector<std::string>()) {
-      const physics::SimbodyIntegratorKind kind = physics::ParseSimbodyIntegrator(m);
-      sweep(m, [&](double tol) { return examples::MeasureSimbody(*problem, ref, kind, tol, timing); });
-    }
-
-    // --- Rows, CSV and figures. ----------------------------------------------------------
-    results.Set(key + ".methods", measured);
-    study::CsvWriter csv(options.out_dir() / (problem->name() + ".csv"),
-                            {"method_id", "tol", "step_s", "error", "rhs_evals", "steps", "wall_s",
-                             "error_test_failures", "projections", "norm_drift"});
-    study::Results work, wall;
-    for (size_t id = 0; id < measured.size(); ++id) {
-      const std::string& m = measured[id];
-      for (const RunMeasurement& r : rows[m]) {
-        results.Append(key + "." + m, Row(r));
-        csv.AddRow({static_cast<double>(id), r.tol, r.step_s, r.error, static_cast<double>(r.rhs_evals),
-                    static_cast<double>(r.steps), r.wall_s, static_cast<double>(r.error_test_failures),
-                    static_cast<double>(r.projections), r.norm_drift});
-      }
-      using Axis = std::pair<study::Results*, const char*>;
-      for (const auto& [fig, x] : {Axis{&work, "rhs_evals"}, Axis{&wall, "wall_s"}}) {
-        study::Results series;
-        series.Set("csv", problem->name() + ".csv");
-        series.Set("x", x);
-        series.Set("y", "error");
-        series.Set("label", m);
-        series.Set("where.method_id", static_cast<int>(id));
-        fig->Append("series", series);
-      }
-    }
-    csv.Close();
-    work.Set("file", problem->name() + "_work_precision.png");
-    work.Set("title", "Work-precision: " + problem->name() + " (" + ref.method + " reference)");
-    work.Set("xlabel", "right-hand-side evaluations");
-    wall.Set("file", problem->name() + "_wall.png");
-    wall.Set("title", "Error against wall time: " + problem->name());
-    wall.Set("xlabel", "wall time [s] (best of >= " + std::to_string(repeats) + " runs)");
-    for (study::Results* fig : {&work, &wall}) {
-      fig->Set("ylabel", "final-state error");
-      fig->Set("logx", true);
-      fig->Set("logy", true);
-      results.Append("figures", *fig);
-    }
-
-    // --- Convergence, the peers, projection, the reference. -------------------------------
-    for (const std::string& m : measured) {
-      if (IsFixedStep(m)) continue;
-      const examples::ConvergenceCheck check = examples::CheckConvergence(rows[m], floor);
-      results.Set(key + ".convergence." + m + ".monotonic", check.monotonic);
-      results.Set(key + ".convergence." + m + ".within_100x_tol", check.within_100x_tol);
-      results.Set(key + ".convergence." + m + ".max_error_over_tol", check.max_error_over_tol);
-    }
-    if (has_native && !simbody.empty()) {
-      for (const examples::RatioEntry& e : examples::BestRatioVsSimbody(sundials, simbody)) {
-        study::Results entry;
-        entry.Set("tol", e.tol);
-        if (e.reached) entry.Set("ratio", e.ratio);
-        if (e.reached) entry.Set("spinner_method", e.spinner_method);
-        entry.Set("simbody_method", e.simbody_method);
-        entry.Set("simbody_error", e.simbody_error);
-        entry.Set("simbody_wall_s", e.simbody_wall_s);
-        if (e.reached) {
-          entry.Set("spinner_tol", e.spinner_tol);
-          entry.Set("spinner_error", e.spinner_error);
-          entry.Set("spinner_wall_s", e.spinner_wall_s);
-        } else {
-          entry.Set("note", "no Spinner SUNDIALS run reached Simbody's error at this tolerance");
-        }
-        if (e.interpolated) {
-          entry.Set("interpolated_ratio", e.interpolated_ratio);
-          entry.Set("interpolated_method", e.interpolated_method);
-        }
-        results.Append(key + ".best_ratio_vs_simbody", entry);
-      }
-    } else {
-      results.Set(key + ".best_ratio_note", problem->native_note());
-    }
-    if (problem->system().HasStateProjection()) {
-      double drift = 0.0, before = 0.0, native_drift = 0.0;
-      long long projections = 0;
-      for (const auto& [m, list] : rows) {
-        for (const RunMeasurement& r : list) {
-          if (IsSundials(m) || IsFixedStep(m)) {
-            drift = std::max(drift, r.norm_drift);
-            before = std::max(before, r.constraint_error_before_projection);
-            projections += r.projections;
-          } else {
-            native_drift = std::max(native_drift, r.norm_drift);
-          }
-        }
-      }
-      results.Set(key + ".projection.max_norm_drift", drift);
-      results.Set(key + ".projection.max_constraint_error_before_projection", before);
-      results.Set(key + ".projection.projections", projections);
-      if (!simbody.empty()) results.Set(key + ".projection.simbody_final_norm_drift", native_drift);
-    }
-    results.Set(key + ".reference.method", ref.method);
-    results.Set(key + ".reference.steps", ref.steps);
-    const auto conserved = problem->conserved_quantities();
-    for (size_t i = 0; i < conserved.size(); ++i) {
-      results.Set(key + ".reference.conservation." + conserved[i].name, ref.conservation_errors[i]);
-    }
-    if (!ref.check_method.empty()) {
-      results.Set(key + ".reference.check_method", ref.check_method);
-      results.Set(key + ".reference.check_error", ref.check_error);
-    }
-    const Eigen::VectorXd x0 = problem->CreateInitialContext()->get_continuous_state_vector();
-    for (const auto& [name, value] : problem->DescribeState(x0)) {
-      results.Set(key + ".reference.initial_state." + name, value);
-    }
-    for (const auto& [name, value] : problem->DescribeState(ref.x_final)) {
-      results.Set(key + ".reference.final_state." + name, value);
-    }
+    const examples::ReferenceSolution ref = problem->CalcReference(c.reference);
+    const examples::ProblemSweep sweep =
+        examples::SweepProblem(*problem, ref, s, [&](double done) { bar.Update(runs_before + (runs_here = done)); });
+    runs_before += runs_here;
+    examples::ReportSweep(results, options.out_dir(), *problem, ref, sweep, c.roundoff_floor, s.timing.repeats);
   }
   bar.Finish();
-  results.Set("study_wall_s",
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count());
-  results.Write(options.out_dir(), options.name(), options.seed());
-  return 0;
+  results->Set("study_wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - study_start).count());
 }
 
 }  // namespace
 }  // namespace spinner
 
-int main(int argc, char** argv) {
-  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
-}
+int main(int argc, char** argv) { return spinner::study::RunStudy(argc, argv, spinner::kSpec, spinner::Run); }

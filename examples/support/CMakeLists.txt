@@ -13,6 +13,8 @@ spinner_library(NAME spinner_examples_support INTERNAL
     spin_up.cc
     step_response.cc
     integration_problem.cc
+    integration_problems.cc
+    integrator_sweep.cc
     spinner_hover.cc
     scene_clearance.cc
     forest_route.cc
