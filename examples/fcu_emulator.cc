@@ -1,5 +1,5 @@
 // spinner-fcu-emulator: the simulated SPINNER behind the wire protocols of the real drone, so
-// that spinner-fly can fly it on loopback (hardware in the loop; issue 8). The vehicle of the
+// that spinner-fly can fly it on loopback (hardware in the loop). The vehicle of the
 // studies (plant, wind, FCU IMU, ESC telemetry, and with scene: garage the Mid-360 and its IMU
 // in physics::MakeGarage) talks
 //   MAVLink 2 / UDP as the Kakute H7: sysid 1, compid 1, bound at mavlink.bind_address:bind_port,
@@ -11,7 +11,8 @@
 //     :imu_port: point packets of the 10 Hz frames (streamed one frame late) and IMU packets
 //     (200 Hz), the sensor clock being the simulation time in ns.
 // systems/hardware/fcu_emulator_blocks.h has the blocks and the fields;
-// examples/support/fcu_emulator_runner.h the clock, the arming, lockstep, silence and the end.
+// examples/support/fcu_emulator_runner.h the rig, the clock, the arming, lockstep, silence and
+// the end.
 //
 //   (SET_ACTUATOR_CONTROL_TARGET) ~> [FcuActuatorSource] --rpm_cmd--> [plant, wind, imu, rpm_sensor,
 //                                          | status                     lidar, lidar_imu]
@@ -35,36 +36,24 @@
 //     realtime.lag_ms.{max, p99, mean, samples}, realtime.speed;
 //   fcu_emulator.csv: the true state at csv_rate_hz (t, x, y, z, roll, pitch, tilt, yaw rate,
 //     error, rotor rpm, rpm_cmd, failsafe).
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <stdexcept>
 #include <string>
 
-#include "spinner/diagrams/diagram_builder.h"
-#include "spinner/diagrams/simulator/integrator_factory.h"
-#include "spinner/diagrams/simulator/simulator.h"
-#include "spinner/diagrams/spinner/simulated_vehicle.h"
-#include "spinner/study/config_values.h"
 #include "examples/support/fcu_emulator_runner.h"
-#include "spinner/study/results.h"
-#include "spinner/study/study_options.h"
+#include "examples/support/spinner_config.h"
 #include "spinner/physics/scene_generators.h"
-#include "spinner/physics/spinner_params.h"
-#include "spinner/systems/hardware/fcu_emulator_blocks.h"
-#include "spinner/systems/hardware/udp_transport.h"
+#include "spinner/study/study_options.h"
 
 namespace spinner {
 namespace {
 
-using study::Config;
+using study::Between;
+using study::NonNegative;
 using study::Positive;
-using study::Vector3;
-namespace hw = systems::hardware;
 
 constexpr const char* kEmulatorYaml = R"(scene: garage     # garage (physics::MakeGarage, default options) | none (no LiDAR)
 start_position_m: [26.0, 7.5, 1.2]  # the garage's south aisle, between the pillar rows
@@ -99,217 +88,80 @@ wind:
     convection_speed_m_s: 2.0
 )";
 
-const study::StudySpec& Spec() {
-  static const std::string yaml = std::string(physics::DefaultSpinnerYaml()) + kEmulatorYaml;
-  static const study::StudySpec spec{
-      "fcu-emulator",
-      "The simulated SPINNER (plant, FCU IMU, ESC telemetry, Mid-360 and its IMU in a scene) behind the "
-      "wire protocols of the real drone: MAVLink 2 over UDP as the Kakute H7, Livox SDK2 over UDP as the "
-      "Mid-360, in real time or in lockstep with the flyer's commands, for hardware-in-the-loop tests.",
-      yaml};
-  return spec;
-}
+const study::StudySpec kSpec{
+    "fcu-emulator",
+    "The simulated SPINNER (plant, FCU IMU, ESC telemetry, Mid-360 and its IMU in a scene) behind the wire protocols "
+    "of the real drone: MAVLink 2 over UDP as the Kakute H7, Livox SDK2 over UDP as the Mid-360, in real time or in "
+    "lockstep with the flyer's commands, for hardware-in-the-loop tests.",
+    std::string(physics::DefaultSpinnerYaml()) + kEmulatorYaml};
 
 struct EmulatorConfig {
-  examples::EmulatorSettings run;
-  bool garage = true, pace = true;
-  int lidar_threads = 1;
-  std::string integrator, mav_address, livox_address;
-  int mav_port = 0, point_port = 56300, imu_port = 56400;
+  physics::SpinnerParams vehicle;
+  examples::EmulatorRigParams rig;
+  std::string scene;
+  physics::WindFieldParams wind;
+
+  void Serialize(study::Archive* a) {
+    examples::VisitSpinner(a, &vehicle);
+    examples::EmulatorSettings& run = rig.run;
+    a->Visit("scene", &scene, study::OneOf({"garage", "none"}));
+    a->Visit("start_position_m", &run.start, Between(-1e4, 1e4));
+    a->Require("start_position_m", run.start.z() > 0.3, "the height must be above 0.3 m");
+    a->Visit("lidar_threads", &rig.lidar_threads, Between(1, 64));
+    a->Visit("realtime", &run.realtime);
+    a->Visit("lockstep", &run.lockstep);
+    a->Visit("lockstep_rate_hz", &run.lockstep_rate_hz, Positive(1e4));
+    a->Visit("duration_s", &run.duration_s, NonNegative(1e6));
+    a->Visit("stop_after_silence_s", &run.stop_after_silence_s, NonNegative(3600.0));
+    a->Visit("arm_timeout_s", &run.arm_timeout_s, NonNegative(3600.0));
+    a->Visit("failsafe_timeout_s", &run.failsafe_timeout_s, Positive(60.0));
+    a->Require({"stop_after_silence_s", "failsafe_timeout_s"},
+               run.stop_after_silence_s == 0.0 || run.stop_after_silence_s > run.failsafe_timeout_s,
+               "stop_after_silence_s must exceed failsafe_timeout_s (or be 0: never)");
+    a->Visit("integrator", &rig.integrator, study::OneOf({"rk4", "euler"}));  // fixed-step
+    a->Visit("step_s", &run.step_s, Positive(0.01));
+    // A lockstep period of n >= 2 integrator steps: the commands act one step into it.
+    const double steps = 1.0 / (run.lockstep_rate_hz * run.step_s);
+    a->Require({"lockstep_rate_hz", "step_s", "lockstep"},
+               !run.lockstep || (std::abs(steps - std::round(steps)) <= 1e-6 && std::round(steps) >= 2.0),
+               "the lockstep period must be a whole number (>= 2) of step_s");
+    a->Visit("csv_rate_hz", &run.csv_rate_hz, Positive(1e4));
+    a->Visit("silence.at_s", &run.silence_at_s, NonNegative(1e6));
+    a->Visit("silence.duration_s", &run.silence_s, NonNegative(1e6));
+    a->Visit("mavlink.bind_address", &rig.mav_address, study::IpAddress());
+    a->Visit("mavlink.bind_port", &rig.mav_port, Between(0, 65535));
+    a->Visit("livox.host_address", &rig.livox_address, study::IpAddress());
+    a->Visit("livox.point_port", &rig.point_port, Between(1, 65535));
+    a->Visit("livox.imu_port", &rig.imu_port, Between(1, 65535));
+    a->Visit("livox.pace_packets", &rig.pace);
+    a->Visit("wind.constant_m_s", &wind.constant_m_s, Between(-50.0, 50.0));
+    examples::VisitTurbulence(a, "wind.turbulence", true, &wind.dryden);
+  }
 };
 
-double NonNegative(const study::Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v >= 0.0)) c.ThrowInvalid(key, "must be >= 0");
-  return v;
-}
-int Port(const study::Config& c, const std::string& key, int min) {
-  const int v = c.GetInt(key);
-  if (v < min || v > 65535) c.ThrowInvalid(key, "must be a UDP port in " + std::to_string(min) + "..65535");
-  return v;
-}
-std::string Address(const study::Config& c, const std::string& key) {
-  const std::string a = c.GetString(key);
-  unsigned char buffer[sizeof(in6_addr)];
-  if (inet_pton(AF_INET, a.c_str(), buffer) != 1 && inet_pton(AF_INET6, a.c_str(), buffer) != 1) {
-    c.ThrowInvalid(key, "must be a numeric IPv4 or IPv6 address, got '" + a + "'");
-  }
-  return a;
-}
-EmulatorConfig ReadConfig(const study::Config& c) {
-  EmulatorConfig e;
-  const std::string scene = c.GetString("scene");
-  if (scene != "garage" && scene != "none") c.ThrowInvalid("scene", "must be garage or none, got '" + scene + "'");
-  e.garage = scene == "garage";
-  e.run.start = study::Vector3(c, "start_position_m");
-  e.lidar_threads = c.GetInt("lidar_threads");
-  if (e.lidar_threads < 1 || e.lidar_threads > 64) c.ThrowInvalid("lidar_threads", "must be in 1..64");
-  if (!(e.run.start.z() > 0.3)) c.ThrowInvalid("start_position_m", "the height must be above 0.3 m");
-  e.run.realtime = c.GetBool("realtime");
-  e.run.lockstep = c.GetBool("lockstep");
-  e.run.lockstep_rate_hz = study::Positive(c, "lockstep_rate_hz");
-  e.run.duration_s = NonNegative(c, "duration_s");
-  e.run.stop_after_silence_s = NonNegative(c, "stop_after_silence_s");
-  e.run.arm_timeout_s = NonNegative(c, "arm_timeout_s");
-  e.run.failsafe_timeout_s = study::Positive(c, "failsafe_timeout_s");
-  e.integrator = c.GetString("integrator");
-  if (e.integrator != "rk4" && e.integrator != "euler") {
-    c.ThrowInvalid("integrator", "must be a fixed-step method (rk4 or euler), got '" + e.integrator + "'");
-  }
-  e.run.step_s = study::Positive(c, "step_s");
-  if (e.run.step_s > 0.01) c.ThrowInvalid("step_s", "must be at most 0.01 s");
-  // A lockstep period of n >= 2 integrator steps: the commands act one step into it.
-  const double steps = 1.0 / (e.run.lockstep_rate_hz * e.run.step_s);
-  if (e.run.lockstep && (std::abs(steps - std::round(steps)) > 1e-6 || std::round(steps) < 2.0)) {
-    c.ThrowInvalid("lockstep_rate_hz", "its period must be a whole number (>= 2) of step_s");
-  }
-  if (e.run.stop_after_silence_s > 0.0 && e.run.stop_after_silence_s <= e.run.failsafe_timeout_s) {
-    c.ThrowInvalid("stop_after_silence_s", "must exceed failsafe_timeout_s (or be 0: never)");
-  }
-  e.run.csv_rate_hz = study::Positive(c, "csv_rate_hz");
-  e.run.silence_at_s = NonNegative(c, "silence.at_s");
-  e.run.silence_s = NonNegative(c, "silence.duration_s");
-  e.mav_address = Address(c, "mavlink.bind_address");
-  e.mav_port = Port(c, "mavlink.bind_port", 0);
-  e.livox_address = Address(c, "livox.host_address");
-  e.point_port = Port(c, "livox.point_port", 1);
-  e.imu_port = Port(c, "livox.imu_port", 1);
-  e.pace = c.GetBool("livox.pace_packets");
-  return e;
-}
-
-physics::WindFieldParams ReadWind(const study::Config& c) {
-  physics::WindFieldParams w;
-  w.constant_m_s = study::Vector3(c, "wind.constant_m_s");
-  w.dryden.enabled = c.GetBool("wind.turbulence.enabled");
-  w.dryden.sigma_m_s = study::Vector3(c, "wind.turbulence.sigma_m_s");
-  w.dryden.length_scale_m = study::Vector3(c, "wind.turbulence.length_scale_m");
-  w.dryden.convection_speed_m_s = c.GetDouble("wind.turbulence.convection_speed_m_s");
-  try {
-    physics::ValidateWindFieldParams(w);
-  } catch (const std::invalid_argument& error) {
-    c.ThrowInvalid("wind", error.what());
-  }
-  return w;
-}
-
-// --- The diagram: the simulated vehicle and the wire blocks ----------------------------------
-
-std::unique_ptr<hw::GatedTransport> Gated(const hw::UdpTransportParams& p,
-                                          const std::shared_ptr<hw::TransportGate>& g) {
-  return std::make_unique<hw::GatedTransport>(std::make_unique<hw::UdpTransport>(p), g);
-}
-
-std::unique_ptr<examples::EmulatorRig> BuildRig(const EmulatorConfig& e, const physics::SpinnerParams& vehicle,
-                              const physics::WindFieldParams& wind, const physics::Scene* scene, std::uint64_t seed) {
-  auto rig = std::make_unique<examples::EmulatorRig>();
-  systems::DiagramBuilder builder;
-  diagrams::SimulatedVehicleParams vp;
-  vp.vehicle = vehicle;
-  vp.wind = wind;
-  vp.seed = seed;
-  vp.scene = scene;
-  vp.lidar.num_threads = e.lidar_threads;
-  rig->vehicle = diagrams::AddSimulatedVehicle(&builder, vp);
-  rig->spin_rad_s = rig->vehicle.plant->CalcSteadyYawRate();
-  rig->trim_rpm = rig->vehicle.plant->CalcHoverTrimRpm(rig->spin_rad_s);
-
-  hw::UdpTransportParams mp;
-  mp.bind_address = e.mav_address;
-  mp.bind_port = e.mav_port;
-  auto udp = std::make_unique<hw::UdpTransport>(mp);
-  rig->udp = udp.get();
-  auto mav = std::make_unique<hw::GatedTransport>(std::move(udp), rig->gate);
-  rig->mav_gate = mav.get();
-  hw::MavlinkLinkParams lp;
-  lp.system_id = 1;
-  lp.component_id = 1;  // MAV_COMP_ID_AUTOPILOT1
-  lp.max_datagrams_per_poll = e.run.lockstep ? 1 : 64;
-  rig->link = std::make_shared<hw::MavlinkLink>(std::move(mav), lp);
-
-  hw::FcuActuatorSourceParams sp;
-  sp.num_rotors = 3;
-  sp.max_rpm = vehicle.max_rpm;
-  sp.failsafe_timeout_s = e.run.failsafe_timeout_s;
-  sp.initial_rpm = rig->trim_rpm;
-  sp.poll_link = !e.run.lockstep;
-  if (e.run.lockstep) {
-    sp.poll_rate_hz = e.run.lockstep_rate_hz;
-    sp.offset_s = e.run.step_s;
-  }
-  rig->source = builder.AddNamedSystem<hw::FcuActuatorSource>("fcu_actuators", rig->link, sp);
-  hw::FcuTelemetrySinkParams tp;
-  tp.imu_rate_hz = vp.imu.rate_hz;
-  tp.esc_rate_hz = vp.rpm.rate_hz;
-  rig->telemetry = builder.AddNamedSystem<hw::FcuTelemetrySink>("fcu_telemetry", rig->link, tp);
-  const diagrams::SimulatedVehicle& v = rig->vehicle;
-  builder.Connect(rig->source->get_rpm_cmd_output_port(), v.plant->get_rpm_cmd_input_port());
-  builder.Connect(v.imu->get_imu_stamped_output_port(), rig->telemetry->get_imu_stamped_input_port());
-  builder.Connect(v.rpm_sensor->get_rpm_measured_output_port(), rig->telemetry->get_rpm_input_port());
-  builder.Connect(rig->source->get_status_output_port(), rig->telemetry->get_status_input_port());
-  if (v.lidar != nullptr) {
-    hw::UdpTransportParams p;
-    p.bind_address = e.livox_address.find(':') == std::string::npos ? "127.0.0.1" : "::1";
-    p.remote_address = e.livox_address;
-    p.remote_port = e.point_port;
-    auto points = Gated(p, rig->gate);
-    p.remote_port = e.imu_port;
-    auto imu = Gated(p, rig->gate);
-    rig->point_gate = points.get();
-    rig->imu_gate = imu.get();
-    hw::LivoxSensorSinkParams lsp;
-    lsp.writer.points_per_second = vp.lidar.points_per_second;
-    lsp.frame_rate_hz = vp.lidar.frame_rate_hz;
-    lsp.imu_rate_hz = vp.lidar_imu.rate_hz;
-    lsp.pace = e.pace;
-    rig->livox = builder.AddNamedSystem<hw::LivoxSensorSink>("livox", std::move(points), std::move(imu), lsp);
-    builder.Connect(v.lidar->get_point_cloud_output_port(), rig->livox->get_point_cloud_input_port());
-    builder.Connect(v.lidar_imu->get_imu_stamped_output_port(), rig->livox->get_imu_stamped_input_port());
-  }
-  rig->diagram = builder.Build();
-  rig->sim = std::make_unique<systems::Simulator>(*rig->diagram);
-  systems::IntegratorConfig ic;
-  ic.step = e.run.step_s;
-  rig->sim->set_integrator(systems::MakeIntegrator(e.integrator, ic));
-  systems::Context& root = rig->sim->get_mutable_context();
-  rig->plant_context = &rig->diagram->GetMutableSubsystemContext(*v.plant, &root);
-  rig->source_context = &rig->diagram->GetSubsystemContext(*rig->source, root);
-  diagrams::SetTrimmedSpinningHover(*v.plant, rig->plant_context, e.run.start);
-  rig->sim->Initialize();
-  return rig;
-}
-
-int Run(const study::StudyOptions& options) {
-  const study::Config& config = options.config();
-  const physics::SpinnerParams vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
-  const EmulatorConfig e = ReadConfig(config);
-  const physics::WindFieldParams wind = ReadWind(config);
+void Run(const study::StudyOptions& options, const EmulatorConfig& c, study::Results* results) {
   physics::Scene scene;
-  if (e.garage) scene = physics::MakeGarage(physics::GarageOptions{});
-  std::unique_ptr<examples::EmulatorRig> rig = BuildRig(e, vehicle, wind, e.garage ? &scene : nullptr, options.seed());
+  if (c.scene == "garage") scene = physics::MakeGarage(physics::GarageOptions{});
+  const std::unique_ptr<examples::EmulatorRig> rig = examples::BuildEmulatorRig(
+      c.rig, c.vehicle, c.wind, c.scene == "garage" ? &scene : nullptr, options.seed());
   examples::InstallStopSignalHandlers();
   std::printf("{\"ready\": true, \"mavlink_port\": %d, \"pid\": %d}\n", rig->udp->local_port(),
               static_cast<int>(getpid()));
   std::fflush(stdout);
 
-  examples::EmulatorRunner runner(rig.get(), e.run);
+  examples::EmulatorRunner runner(rig.get(), c.rig.run);
   if (runner.WaitForArming()) {
-    if (e.run.lockstep) {
+    if (c.rig.run.lockstep) {
       runner.RunLockstep();
     } else {
       runner.RunClocked();
     }
   }
-  study::Results results;
-  runner.Finish(&results, options.out_dir());
-  results.Write(options.out_dir(), options.name(), options.seed());
+  runner.Finish(results, options.out_dir());
   if (!options.quiet()) std::fprintf(stderr, "spinner-fcu-emulator: stopped (%s)\n", runner.reason().c_str());
-  return 0;
 }
 
 }  // namespace
 }  // namespace spinner
 
-int main(int argc, char** argv) {
-  return spinner::study::RunStudy(argc, argv, spinner::Spec(), spinner::Run);
-}
+int main(int argc, char** argv) { return spinner::study::RunStudy(argc, argv, spinner::kSpec, spinner::Run); }

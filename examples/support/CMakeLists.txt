@@ -22,6 +22,8 @@ spinner_library(NAME spinner_examples_support INTERNAL
     sphere_grid.cc
     fov_metrics.cc
     fov_runs.cc
+    fcu_frame_loop.cc
+    hardware_log.cc
   DEPS spinner_study nlohmann_json::nlohmann_json spinner_simulator spinner_diagrams spinner_physics
        spinner_systems_primitives spinner_systems_sensors spinner_systems_controllers spinner_systems_planning
-       spinner_diagrams_spinner)
+       spinner_diagrams_spinner spinner_realtime spinner_systems_hardware)

@@ -4,7 +4,12 @@
 #include <cmath>
 #include <csignal>
 #include <ctime>
+#include <string>
+#include <utility>
 #include <vector>
+
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/simulator/integrator_factory.h"
 
 namespace spinner::examples {
 namespace {
@@ -234,6 +239,99 @@ void EmulatorRunner::Finish(study::Results* results, const std::filesystem::path
   r.Set("realtime.lag_ms.samples", lag_.count());
   r.Set("realtime.speed", wall > 0.0 ? time() / wall : 0.0);
   log_.WriteCsv(out / "fcu_emulator.csv", e_.start);
+}
+
+// --- The rig: the simulated vehicle and the wire blocks ------------------------------------
+
+namespace hw = systems::hardware;
+
+namespace {
+
+std::unique_ptr<hw::GatedTransport> Gated(const hw::UdpTransportParams& p,
+                                          const std::shared_ptr<hw::TransportGate>& g) {
+  return std::make_unique<hw::GatedTransport>(std::make_unique<hw::UdpTransport>(p), g);
+}
+
+}  // namespace
+
+std::unique_ptr<EmulatorRig> BuildEmulatorRig(const EmulatorRigParams& e, const physics::SpinnerParams& vehicle,
+                                              const physics::WindFieldParams& wind, const physics::Scene* scene,
+                                              std::uint64_t seed) {
+  auto rig = std::make_unique<EmulatorRig>();
+  systems::DiagramBuilder builder;
+  diagrams::SimulatedVehicleParams vp;
+  vp.vehicle = vehicle;
+  vp.wind = wind;
+  vp.seed = seed;
+  vp.scene = scene;
+  vp.lidar.num_threads = e.lidar_threads;
+  rig->vehicle = diagrams::AddSimulatedVehicle(&builder, vp);
+  rig->spin_rad_s = rig->vehicle.plant->CalcSteadyYawRate();
+  rig->trim_rpm = rig->vehicle.plant->CalcHoverTrimRpm(rig->spin_rad_s);
+
+  hw::UdpTransportParams mp;
+  mp.bind_address = e.mav_address;
+  mp.bind_port = e.mav_port;
+  auto udp = std::make_unique<hw::UdpTransport>(mp);
+  rig->udp = udp.get();
+  auto mav = std::make_unique<hw::GatedTransport>(std::move(udp), rig->gate);
+  rig->mav_gate = mav.get();
+  hw::MavlinkLinkParams lp;
+  lp.system_id = 1;
+  lp.component_id = 1;  // MAV_COMP_ID_AUTOPILOT1
+  lp.max_datagrams_per_poll = e.run.lockstep ? 1 : 64;
+  rig->link = std::make_shared<hw::MavlinkLink>(std::move(mav), lp);
+
+  hw::FcuActuatorSourceParams sp;
+  sp.num_rotors = 3;
+  sp.max_rpm = vehicle.max_rpm;
+  sp.failsafe_timeout_s = e.run.failsafe_timeout_s;
+  sp.initial_rpm = rig->trim_rpm;
+  sp.poll_link = !e.run.lockstep;
+  if (e.run.lockstep) {
+    sp.poll_rate_hz = e.run.lockstep_rate_hz;
+    sp.offset_s = e.run.step_s;
+  }
+  rig->source = builder.AddNamedSystem<hw::FcuActuatorSource>("fcu_actuators", rig->link, sp);
+  hw::FcuTelemetrySinkParams tp;
+  tp.imu_rate_hz = vp.imu.rate_hz;
+  tp.esc_rate_hz = vp.rpm.rate_hz;
+  rig->telemetry = builder.AddNamedSystem<hw::FcuTelemetrySink>("fcu_telemetry", rig->link, tp);
+  const diagrams::SimulatedVehicle& v = rig->vehicle;
+  builder.Connect(rig->source->get_rpm_cmd_output_port(), v.plant->get_rpm_cmd_input_port());
+  builder.Connect(v.imu->get_imu_stamped_output_port(), rig->telemetry->get_imu_stamped_input_port());
+  builder.Connect(v.rpm_sensor->get_rpm_measured_output_port(), rig->telemetry->get_rpm_input_port());
+  builder.Connect(rig->source->get_status_output_port(), rig->telemetry->get_status_input_port());
+  if (v.lidar != nullptr) {
+    hw::UdpTransportParams p;
+    p.bind_address = e.livox_address.find(':') == std::string::npos ? "127.0.0.1" : "::1";
+    p.remote_address = e.livox_address;
+    p.remote_port = e.point_port;
+    auto points = Gated(p, rig->gate);
+    p.remote_port = e.imu_port;
+    auto imu = Gated(p, rig->gate);
+    rig->point_gate = points.get();
+    rig->imu_gate = imu.get();
+    hw::LivoxSensorSinkParams lsp;
+    lsp.writer.points_per_second = vp.lidar.points_per_second;
+    lsp.frame_rate_hz = vp.lidar.frame_rate_hz;
+    lsp.imu_rate_hz = vp.lidar_imu.rate_hz;
+    lsp.pace = e.pace;
+    rig->livox = builder.AddNamedSystem<hw::LivoxSensorSink>("livox", std::move(points), std::move(imu), lsp);
+    builder.Connect(v.lidar->get_point_cloud_output_port(), rig->livox->get_point_cloud_input_port());
+    builder.Connect(v.lidar_imu->get_imu_stamped_output_port(), rig->livox->get_imu_stamped_input_port());
+  }
+  rig->diagram = builder.Build();
+  rig->sim = std::make_unique<systems::Simulator>(*rig->diagram);
+  systems::IntegratorConfig ic;
+  ic.step = e.run.step_s;
+  rig->sim->set_integrator(systems::MakeIntegrator(e.integrator, ic));
+  systems::Context& root = rig->sim->get_mutable_context();
+  rig->plant_context = &rig->diagram->GetMutableSubsystemContext(*v.plant, &root);
+  rig->source_context = &rig->diagram->GetSubsystemContext(*rig->source, root);
+  diagrams::SetTrimmedSpinningHover(*v.plant, rig->plant_context, e.run.start);
+  rig->sim->Initialize();
+  return rig;
 }
 
 }  // namespace spinner::examples

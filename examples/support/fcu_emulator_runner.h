@@ -76,6 +76,26 @@ struct EmulatorRig {
   Eigen::Vector3d trim_rpm = Eigen::Vector3d::Zero();
 };
 
+/// The wire side of the rig: where the MAVLink socket binds, where the Livox streams go, and
+/// the simulation's integrator and LiDAR threads.
+struct EmulatorRigParams {
+  EmulatorSettings run;
+  std::string mav_address = "127.0.0.1", livox_address = "127.0.0.1";
+  int mav_port = 14550, point_port = 56300, imu_port = 56400;
+  bool pace = true;  ///< stream point packets as the sensor does; false: a burst per frame
+  int lidar_threads = 1;
+  std::string integrator = "rk4";
+};
+
+/// The simulated vehicle (with the Mid-360 in `scene` if not null) behind the FCU's and the
+/// LiDAR's wire blocks, in the trimmed spinning hover at run.start, its Simulator initialized:
+///   (SET_ACTUATOR_CONTROL_TARGET) ~> [FcuActuatorSource] --rpm_cmd--> [the vehicle]
+///   [FcuTelemetrySink] <--imu, rpm, status;  [LivoxSensorSink] <--point_cloud, imu (with a scene)
+/// @throws std::runtime_error if a socket cannot be bound.
+std::unique_ptr<EmulatorRig> BuildEmulatorRig(const EmulatorRigParams& params, const physics::SpinnerParams& vehicle,
+                                              const physics::WindFieldParams& wind, const physics::Scene* scene,
+                                              std::uint64_t seed);
+
 /// SIGINT and SIGTERM set a flag the runner's loops test (no SA_RESTART: sleeps end at once).
 void InstallStopSignalHandlers();
 

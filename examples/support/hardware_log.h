@@ -1,0 +1,51 @@
+#pragma once
+/// @file
+/// What spinner-fly records of a hardware flight, and its report in results.json.
+///
+/// AddHardwareLog adds two VectorLogs: "log", at sample_s, of the estimate [13], rpm_cmd [3],
+/// the FCU link's health [4] and the LIO's health (kHealthSize); "nmpc_log", of the NMPC's stats
+/// twice a period at a quarter period's offset (between its updates), so that every solve is
+/// seen. ReadHardwareLog writes fly.csv (t, the estimated position, rpm_cmd, link age and
+/// frames, LIO frames, matched points and frame time, the estimate's distance from the hover
+/// point) and returns that distance once the LIO runs, every new LIO frame's time and every
+/// solve's time. SetExecutorResults and SetWireResults fill results.json's executor.* (event
+/// lateness, deadline misses, overruns, the environment, message events) and wire.* (MAVLink
+/// frames, dropped, lost; failed command sends).
+
+#include <filesystem>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "spinner/diagrams/diagram.h"
+#include "spinner/diagrams/diagram_builder.h"
+#include "spinner/diagrams/realtime/realtime_executor.h"
+#include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/hardware_vehicle.h"
+#include "spinner/study/results.h"
+#include "spinner/systems/primitives/vector_log.h"
+
+namespace spinner::examples {
+
+struct HardwareLog {
+  systems::VectorLog* log = nullptr;
+  systems::VectorLog* nmpc = nullptr;
+};
+
+HardwareLog AddHardwareLog(systems::DiagramBuilder* builder, const diagrams::HardwareVehicle& vehicle,
+                           const diagrams::FlightStack& stack, double sample_s, double duration_s,
+                           double nmpc_rate_hz);
+
+struct HardwareRecord {
+  std::vector<double> hover_error_m;  ///< |p_est - p_hover| once the LIO is initialised
+  std::vector<double> lio_ms;         ///< each new LIO frame's wall time
+  std::vector<double> solve_ms;       ///< each NMPC solve's
+};
+
+HardwareRecord ReadHardwareLog(const HardwareLog& log, const systems::Diagram& diagram, const systems::Context& root,
+                               const Eigen::Vector3d& hover_m, const std::filesystem::path& csv);
+
+void SetExecutorResults(study::Results* results, const systems::RealtimeExecutor& executor, bool event_driven);
+void SetWireResults(study::Results* results, const diagrams::HardwareVehicle& vehicle);
+
+}  // namespace spinner::examples
