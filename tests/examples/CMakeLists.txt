@@ -40,8 +40,8 @@ add_dependencies(examples_fly_test spinner-fly spinner-fcu-emulator spinner-gust
 # Bad input to every study: exit status 2, one line naming the key and where it came from.
 spinner_test(NAME examples_config_errors_test SOURCES config_errors_test.cc)
 target_compile_definitions(examples_config_errors_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
-add_dependencies(examples_config_errors_test spinner-oscillator spinner-track spinner-gust spinner-plates
-  spinner-fov spinner-navigate)
+add_dependencies(examples_config_errors_test spinner-oscillator spinner-integrators spinner-plates spinner-fov
+  spinner-gust spinner-track spinner-navigate spinner-fly spinner-fcu-emulator)
 # Install, then build and run examples/downstream against the installed package.
 add_test(NAME examples_downstream_install_and_build
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}

@@ -85,6 +85,17 @@ TEST(ConfigErrorsTest, EveryStudyRangeChecksItsKeys) {
                 "--set forest_wind.sigma_m_s=[1,2]");
 }
 
+TEST(ConfigErrorsTest, TheHardwareApplicationChecksItsAddressesBeforeItBinds) {
+  ExpectRefused("fly", "--set fcu.address=localhost", "fcu.address", "--set fcu.address=localhost");
+  ExpectRefused("fly", "--set livox.bind_address=300.1.1.1", "livox.bind_address", "--set livox.bind_address=300.1.1.1");
+  ExpectRefused("fly", "--set fcu.port=70000", "fcu.port", "--set fcu.port=70000");
+  ExpectRefused("fly", "--set fcu.signing_key_hex=0123", "fcu.signing_key_hex", "--set fcu.signing_key_hex=0123");
+  ExpectRefused("fcu-emulator", "--set mavlink.bind_address=my-host", "mavlink.bind_address",
+                "--set mavlink.bind_address=my-host");
+  ExpectRefused("integrators", "--set reference.integrator=rk4", "reference.integrator",
+                "--set reference.integrator=rk4");
+}
+
 TEST(ConfigErrorsTest, HelpExamplesNameRealKeys) {
   const auto log = std::filesystem::temp_directory_path() / "spinner-config-errors-help.log";
   ASSERT_EQ(::spinner::testing::RunStudyBinary("spinner-track", "--help", log), 0);
