@@ -18,10 +18,9 @@
 // Two flights with the same seed (same sensor noise), with the fan and in still air, each from
 // a trimmed spinning hover at the hover point, flown by the flight stack on the StateSensor's
 // output; RK4 at 1 ms by default; the NMPC's time limit is 0.5 s (in virtual time a slow solve
-// delays nothing). Deviation d(t) = |p(t) - p_hover| (true position), over the gust interval
-// [gust_on_s, duration_s]: its maximum and mean, the recovery (examples/support/recovery.h),
-// the same in still air, the NMPC's fallbacks (nmpc_failures) and its solves longer than one
-// control period (nmpc_over_period).
+// delays nothing). Deviation d(t) = |p(t) - p_hover| (true position) over [gust_on_s,
+// duration_s]: its maximum and mean, the recovery (examples/support/recovery.h), the same in
+// still air, the NMPC's fallbacks (nmpc_failures) and solves over one period (nmpc_over_period).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>

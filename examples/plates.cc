@@ -12,11 +12,11 @@
 //    and 40 mm (examples/support/plate_fit.h); and again on 20 and 40 mm only (leave one out).
 // 2. Fly each width from the ground with the fitted coefficients; the steady yaw rate is the
 //    mean over the last steady_window_s, the spin-up time runs from lift-off to the first time
-//    the yaw rate reaches spin_up_fraction of it. Fly 30 mm with the leave-one-out
-//    coefficients, and 25 mm with the full fit.
+//    the yaw rate reaches spin_up_fraction of it. Fly 30 mm with the leave-one-out fit, 25 mm
+//    with the full one.
 // results.json: yaw_rate_rad_s {"20", "30", "40"} (flown, steady mean), paper_yaw_rate_rad_s, fit
-// (coefficients, meaning, iterations, convergence), leave_one_out_pct (|error| of the 30 mm rate
-// flown with the 20/40 mm fit), spin_up_time_s, check_25mm.
+// (coefficients, meaning, iterations, convergence), leave_one_out_pct (|error| of the 30 mm
+// rate flown with the 20/40 mm fit), spin_up_time_s, check_25mm.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -161,14 +161,13 @@ void Run(const study::StudyOptions& options, const PlatesConfig& c, study::Resul
   const SpinnerParams& v = c.vehicle;
   const bool progress = !options.quiet();
   const auto wall0 = std::chrono::steady_clock::now();
-  std::vector<std::string> keys;  // "20", "30", "40"
-  for (double w : c.widths_mm) keys.push_back(Key(w));
+  const std::vector<std::string> keys{Key(c.widths_mm[0]), Key(c.widths_mm[1]), Key(c.widths_mm[2])};
   // 1. The fit (quasi-static balance of the plant), on all three widths and leaving 30 out.
   examples::PlateFit fit{v.plate.crossflow_drag_coeff, v.plate.swirl_ratio, 0, false, "not fitted", {}}, loo = fit;
   if (c.fit) {
     fit = examples::FitPlates(v, c.widths_mm, c.paper_rad_s, fit.drag, fit.swirl);
-    loo = examples::FitPlates(v, {c.widths_mm[0], c.widths_mm[2]}, {c.paper_rad_s[0], c.paper_rad_s[2]}, fit.drag,
-                              fit.swirl);
+    const std::vector<double> ends{c.widths_mm[0], c.widths_mm[2]}, ends_paper{c.paper_rad_s[0], c.paper_rad_s[2]};
+    loo = examples::FitPlates(v, ends, ends_paper, fit.drag, fit.swirl);  // from the full fit
   } else {
     for (double w : c.widths_mm) fit.model_rad_s.push_back(examples::QuasiStaticRate(v, w, fit.drag, fit.swirl));
   }
