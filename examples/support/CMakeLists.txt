@@ -1,7 +1,9 @@
-# examples/support: what is specific to the studies -- the integrator study's problems, step-response
-# metrics, the SPINNER hover diagram (spinner_hover.h), the flight configuration the flying studies
-# share (flight_config.h), the ranges of their keys (spinner_config.h), a simulated flight and what
-# it records (simulated_flight.h), the scene clearance judge and the forest route.
+# examples/support: what is specific to the studies -- the SPINNER hover diagram (spinner_hover.h),
+# the flight configuration the flying studies share (flight_config.h) and the ranges of their keys
+# (spinner_config.h), a simulated flight and what it records (simulated_flight.h); per study: the
+# integrator study's problems and sweep, step-response metrics, the plate fit and spin-up, the
+# gust's recovery, the mission's world and outcome with the scene clearance judge and the forest
+# route, the FoV runs and metrics, the hardware flight's inner loop and log.
 spinner_library(NAME spinner_examples_support INTERNAL
   SOURCES
     flight_config.cc
