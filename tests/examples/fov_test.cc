@@ -26,15 +26,19 @@ TEST(FovExampleTest, SpinningWidensTheFieldOfView) {
   std::ifstream in(out / "results.json");
   const auto r = nlohmann::json::parse(in);
 
-  // The paper's figures: 59 deg static, 89 deg (-22..67) tilted and spinning.
-  EXPECT_NEAR(r.at("vertical_fov_deg").at("static").get<double>(), 59.0, 1.0);
-  EXPECT_NEAR(r.at("vertical_fov_deg").at("spinning").get<double>(), 89.0, 1.0);
-  EXPECT_NEAR(r.at("elevation_envelope_deg").at("min").get<double>(), -22.0, 1.0);
-  EXPECT_NEAR(r.at("elevation_envelope_deg").at("max").get<double>(), 67.0, 1.0);
+  // The paper's figures: 59 deg static, 89 deg (-22..67) tilted and spinning -- the sensor's
+  // -7..+52 deg band, and that band widened by the 15 deg tilt on each side. Tolerances are
+  // about twice the measured distance from these closed forms (the same on seeds 1-3, the
+  // figures deterministic per seed): static 58.989 deg, spinning 88.731 deg, envelope
+  // -21.99996..66.9974 deg.
+  EXPECT_NEAR(r.at("vertical_fov_deg").at("static").get<double>(), 59.0, 0.025);
+  EXPECT_NEAR(r.at("vertical_fov_deg").at("spinning").get<double>(), 89.0, 0.55);
+  EXPECT_NEAR(r.at("elevation_envelope_deg").at("min").get<double>(), -22.0, 1e-4);
+  EXPECT_NEAR(r.at("elevation_envelope_deg").at("max").get<double>(), 67.0, 0.005);
   // A static tilted sensor's band is wider than 59 deg at the azimuths across the
-  // tilt (61.9 deg): the study measures the geometric mean, 60.43 deg.
+  // tilt (61.9 deg): the study measures the geometric mean, 60.43 deg (measured 60.578).
   const double tilted = r.at("vertical_fov_deg").at("static_tilted").get<double>();
-  EXPECT_NEAR(tilted, r.at("vertical_fov_analytic_deg").at("static_tilted").get<double>(), 0.5);
+  EXPECT_NEAR(tilted, r.at("vertical_fov_analytic_deg").at("static_tilted").get<double>(), 0.3);
   EXPECT_NEAR(r.at("vertical_fov_analytic_deg").at("static_tilted").get<double>(), 60.43, 0.01);
 
   // Sphere coverage: keys as the issue names them; spinning sees more, and sooner the faster.
@@ -49,13 +53,18 @@ TEST(FovExampleTest, SpinningWidensTheFieldOfView) {
     }
   }
   // The band's share of the sphere: (sin 52 + sin 7) / 2 = 45.5 % static; (sin 67 + sin 22) / 2 = 64.8 % swept.
-  EXPECT_NEAR(cov.at("static").at("2").get<double>(), 0.455, 0.02);
+  // Measured 0.4567 (+0.0017: tolerance 2x) and 0.6643 (+0.0167, the grid's cells at the band's
+  // edges; tolerance 1.8x, as it was).
+  EXPECT_NEAR(cov.at("static").at("2").get<double>(), 0.455, 0.0035);
   EXPECT_NEAR(cov.at("spinning_9.3").at("2").get<double>(), 0.648, 0.03);
-  EXPECT_GT(cov.at("spinning_15.2").at("0.5").get<double>(), cov.at("spinning_5.4").at("0.5").get<double>());
+  // The faster spin covers more in 0.5 s: measured 0.6622 against 0.6050 (1.094x); half the
+  // margin over 1 kept.
+  EXPECT_GT(cov.at("spinning_15.2").at("0.5").get<double>(), 1.047 * cov.at("spinning_5.4").at("0.5").get<double>());
 
-  // The garage: spinning observes more of the surface.
+  // The garage: spinning observes more of the surface, measured 0.334 against 0.221 (1.51x;
+  // seeds 2, 3: 1.45x, 1.48x); half the margin over 1 kept.
   EXPECT_GT(r.at("garage_surface_coverage").at("spinning").get<double>(),
-            r.at("garage_surface_coverage").at("static").get<double>());
+            1.25 * r.at("garage_surface_coverage").at("static").get<double>());
   EXPECT_GE(r.at("garage").at("floor_area_m2").get<double>(), 1000.0);
 
   // The figures and their data.

@@ -63,15 +63,28 @@ TEST(GustExampleTest, ShortGustRunWritesTheContract) {
   const double mean_m = r.at("mean_deviation_m").get<double>();
   const double still_max = r.at("still_air").at("max_deviation_m").get<double>();
   const double still_mean = r.at("still_air").at("mean_deviation_m").get<double>();
+  // Bounds at about twice (or, for the push, half) the measured figures. This run (seed 1)
+  // measured max 0.1561 m, mean 0.0454 m, still air max 0.0480 m, mean 0.0282 m, the same on
+  // three runs on a loaded 2-core machine (the slowest solve, 128 ms, is under the 0.2 s limit);
+  // seeds 2 and 3: max 0.120 / 0.114, mean 0.072 / 0.057, still max 0.061 / 0.040, still mean
+  // 0.043 / 0.025 m.
   EXPECT_GT(max_m, still_max);
   EXPECT_GT(mean_m, still_mean);
-  EXPECT_GT(max_m, 0.05);   // the fan does push it
-  EXPECT_LT(max_m, 1.0);    // and it stays in control
+  EXPECT_GT(max_m, 0.08);   // the fan does push it
+  EXPECT_LT(max_m, 0.31);   // and it stays in control
+  EXPECT_LT(mean_m, 0.09);
   EXPECT_LT(still_max, 0.1);
+  EXPECT_LT(still_mean, 0.056);
   EXPECT_GE(max_m, mean_m);
   EXPECT_EQ(r.at("nmpc_failures").get<long long>(), 0);
   EXPECT_GT(r.at("nmpc_solve_ms").at("max").get<double>(), 0.0);
-  EXPECT_GT(r.at("mean_yaw_rate_rad_s").get<double>(), 3.0);  // it spins
+  // It spins, faster in the jet than the 30 mm plates' 9.27 rad/s in still air: measured
+  // 9.434 rad/s (seeds 2, 3: 9.409, 9.407).
+  EXPECT_NEAR(r.at("mean_yaw_rate_rad_s").get<double>(), 9.42, 0.1);
+  // The recovery time is when the deviation last crosses 0.05 m, which is the state feed's own
+  // noise floor (still air reaches 0.048 m here, 0.061 m on seed 2): measured 1.3 s on seed 1
+  // with the deviation afterwards at most 0.0493 m, and never (the whole 6 s) on seeds 2 and 3.
+  // A threshold at the noise floor cannot carry a 2x bound; only its range is checked.
   const double recovery = r.at("recovery_time_s").get<double>();
   EXPECT_GE(recovery, 0.0);
   EXPECT_LE(recovery, 6.0 + 1e-9);  // at most the gust interval

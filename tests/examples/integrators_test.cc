@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -137,37 +138,43 @@ TEST(IntegratorsStudyTest, OscillatorErrorFallsWithToleranceAndStaysWithin100x) 
     EXPECT_TRUE(p.at("convergence").at(m).at("monotonic").get<bool>());
     EXPECT_TRUE(p.at("convergence").at(m).at("within_100x_tol").get<bool>());
   }
-  // The fixed-step rk4 aims its step at each tolerance: within 10x of it.
+  // The fixed-step rk4 aims its step at each tolerance: measured 0.88-0.99 of it (the study
+  // is deterministic); within half and twice.
   for (const Json& row : p.at("rk4")) {
-    EXPECT_LT(row.at("error").get<double>(), 10.0 * row.at("tol").get<double>());
-    EXPECT_GT(row.at("error").get<double>(), 0.1 * row.at("tol").get<double>());
+    EXPECT_LT(row.at("error").get<double>(), 2.0 * row.at("tol").get<double>());
+    EXPECT_GT(row.at("error").get<double>(), 0.44 * row.at("tol").get<double>());
   }
 }
 
 TEST(IntegratorsStudyTest, RigidBodyQuaternionStaysNormalizedAndReferenceConserves) {
   const Json& p = ShortResults().at("problems").at("rigid_body");
-  EXPECT_LT(p.at("projection").at("max_norm_drift").get<double>(), 1e-12);
+  // Measured 2.2e-16 (one ulp) for every method: normalized to rounding, a few ulps allowed.
+  EXPECT_LT(p.at("projection").at("max_norm_drift").get<double>(), 1e-15);
   EXPECT_GT(p.at("projection").at("projections").get<long long>(), 0);
   for (const std::string& m : kSpinnerMethods) {
     for (const Json& row : p.at(m)) {
-      EXPECT_LT(row.at("norm_drift").get<double>(), 1e-12) << m;
+      EXPECT_LT(row.at("norm_drift").get<double>(), 1e-15) << m;
       EXPECT_GT(row.at("projections").get<long long>(), 0) << m;
     }
   }
   const Json& ref = p.at("reference");
+  // Relative drift of the conserved quantities: measured 5.8e-16, 2.3e-15 and 0; bound 2x.
   for (const char* q : {"kinetic_energy", "angular_momentum_world", "linear_momentum_world"}) {
-    EXPECT_LT(ref.at("conservation").at(q).get<double>(), 1e-10) << q;
+    EXPECT_LT(ref.at("conservation").at(q).get<double>(), 5e-15) << q;
   }
-  // An independent method at the same tight tolerance agrees with the reference.
-  EXPECT_LT(ref.at("check_error").get<double>(), 1e-10);
-  // And every accurate method agrees with it: the tightest Spinner DP run is near its tol.
+  // An independent method at the same tight tolerance agrees with the reference: measured
+  // 4.1e-14 at rtol 1e-13.
+  EXPECT_LT(ref.at("check_error").get<double>(), 1e-13);
+  // And every accurate method agrees with it: the tightest Spinner DP run is near its tol
+  // (measured 0.21 of it; bound 2x).
   const std::vector<Json> dp = SortedByTolDescending(p.at("arkode-dp"));
-  EXPECT_LT(dp.back().at("error").get<double>(), 100.0 * dp.back().at("tol").get<double>());
+  EXPECT_LT(dp.back().at("error").get<double>(), 0.42 * dp.back().at("tol").get<double>());
 }
 
 TEST(IntegratorsStudyTest, SpinnerHoverConvergesSpinsSteadilyAndStaysNormalized) {
   const Json& p = ShortResults().at("problems").at("spinner_hover");
-  // The explicit ARKODE methods: the error falls as the tolerance tightens, within 100x of it.
+  // The explicit ARKODE methods: the error falls as the tolerance tightens, within 6x of it
+  // (measured at most 2.68x, arkode-bs at 1e-4; bound 2x).
   for (const std::string m :
        {"arkode-erk", "arkode-dp", "arkode-bs", "arkode-fehlberg45", "arkode-verner", "arkode-fehlberg78"}) {
     SCOPED_TRACE(m);
@@ -176,35 +183,40 @@ TEST(IntegratorsStudyTest, SpinnerHoverConvergesSpinsSteadilyAndStaysNormalized)
     for (size_t k = 0; k < rows.size(); ++k) {
       const double tol = rows[k].at("tol"), error = rows[k].at("error");
       EXPECT_GT(error, 0.0) << "tol " << tol;
-      EXPECT_LE(error, 100.0 * tol) << "tol " << tol;
+      EXPECT_LE(error, 6.0 * tol) << "tol " << tol;
       if (k > 0) {
         EXPECT_LT(error, rows[k - 1].at("error").get<double>()) << "tol " << tol;
       }
     }
   }
-  // Every method reaches the end; no events, so no restarts; the quaternion stays unit.
+  // Every method reaches the end (the largest error measured: 1.6e-3, cvode-bdf at 1e-4; bound
+  // 2x); no events, so no restarts; the quaternion stays unit (2.2e-16 measured).
   for (const std::string& m : kSpinnerMethods) {
     SCOPED_TRACE(m);
     for (const Json& row : p.at(m)) {
-      EXPECT_LT(row.at("error").get<double>(), 1e-2) << row.dump();
+      EXPECT_LT(row.at("error").get<double>(), 3.2e-3) << row.dump();
       EXPECT_EQ(row.at("reinitializations").get<long long>(), 0);
-      EXPECT_LT(row.at("norm_drift").get<double>(), 1e-12);
+      EXPECT_LT(row.at("norm_drift").get<double>(), 1e-15);
       EXPECT_GT(row.at("projections").get<long long>(), 0);
     }
   }
-  EXPECT_LT(p.at("projection").at("max_norm_drift").get<double>(), 1e-12);
-  // The reference: spinning at the paper's 9.3 rad/s (30 mm plates) within 3%, and steady --
-  // level, at the set altitude, the spin unchanged from the start.
+  EXPECT_LT(p.at("projection").at("max_norm_drift").get<double>(), 1e-15);
+  // The reference: spinning at the paper's 9.3 rad/s (30 mm plates; a calibration of the plate
+  // fit) -- measured 9.2518 (-0.52 %), tolerance 2x -- and steady: level, at the set altitude,
+  // the spin unchanged from the start. Measured: check error 3.6e-14, spin change 5.2e-7 rad/s,
+  // tilt 4.7e-6 rad, altitude 1 + 2.4e-9 m, offset 1.4e-5 m; bounds 2x.
   const Json& ref = p.at("reference");
-  EXPECT_LT(ref.at("check_error").get<double>(), 1e-10);
+  EXPECT_LT(ref.at("check_error").get<double>(), 1e-13);
   const Json& x0 = ref.at("initial_state");
   const Json& x1 = ref.at("final_state");
-  EXPECT_NEAR(x1.at("yaw_rate_rad_s").get<double>(), 9.3, 0.03 * 9.3);
-  EXPECT_NEAR(x1.at("yaw_rate_rad_s").get<double>(), x0.at("yaw_rate_rad_s").get<double>(), 1e-3);
-  EXPECT_LT(x1.at("tilt_rad").get<double>(), 1e-3);
-  EXPECT_NEAR(x1.at("altitude_m").get<double>(), 1.0, 1e-3);
-  EXPECT_LT(x1.at("horizontal_offset_m").get<double>(), 1e-3);
-  EXPECT_GT(x1.at("rotor_rpm_mean").get<double>(), 10000.0);
+  EXPECT_NEAR(x1.at("yaw_rate_rad_s").get<double>(), 9.3, 0.1);
+  EXPECT_NEAR(x1.at("yaw_rate_rad_s").get<double>(), x0.at("yaw_rate_rad_s").get<double>(), 1e-6);
+  EXPECT_LT(x1.at("tilt_rad").get<double>(), 1e-5);
+  EXPECT_NEAR(x1.at("altitude_m").get<double>(), 1.0, 5e-9);
+  EXPECT_LT(x1.at("horizontal_offset_m").get<double>(), 3e-5);
+  // The rotors near Eq. 5's hover speed sqrt(m g / (3 k_t)) = 16,331 rpm (Table II's m, k_t);
+  // the richer plant trims at 16,310.7 (-20.3); tolerance 2x.
+  EXPECT_NEAR(x1.at("rotor_rpm_mean").get<double>(), std::sqrt(1.15 * 9.81 / (3.0 * 1.41e-8)), 41.0);
   // No native peer, and the results say why.
   EXPECT_NE(p.at("best_ratio_note").get<std::string>().find("no Simbody peer"), std::string::npos);
 }

@@ -29,15 +29,23 @@ TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
   const auto r = nlohmann::json::parse(in);
   EXPECT_EQ(r.at("estimator").get<std::string>(), "lio");
   EXPECT_EQ(r.at("scene").get<std::string>(), "garage");
-  // The acceptance bound for the whole mission is 0.05 m; a short segment must be well within it.
-  EXPECT_LT(r.at("ate_rmse_m").get<double>(), 0.05);
+  // Bounds at about twice (half, for what must stay high) the measured figures. This run
+  // (seed 1) measured ATE 0.00614 m, max tracking error 0.0147 m, clearance 1.191 m, 73,150 map
+  // points, the same on three runs on a loaded 2-core machine (the slowest NMPC solve, 112 ms,
+  // is under the 0.5 s limit; the LIO has no wall-clock limit); seeds 2 and 3: ATE 0.0125 /
+  // 0.0047 m, max tracking 0.0197 / 0.0087 m, 73,566 / 76,294 points. The mission's goal is
+  // an ATE of at most 0.05 m.
+  EXPECT_LT(r.at("ate_rmse_m").get<double>(), 0.013);
   EXPECT_GT(r.at("ate_rmse_m").get<double>(), 0.0);
-  EXPECT_LT(r.at("max_tracking_error_m").get<double>(), 0.3);
-  EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.2);
-  EXPECT_GT(r.at("path_length_m").get<double>(), 5.0);
-  EXPECT_GE(r.at("lio_frames").get<double>(), 140.0);
+  EXPECT_LT(r.at("max_tracking_error_m").get<double>(), 0.03);
+  EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.6);
+  // The reference's length over the 13 s flown after the 2 s hover: an input (MINCO through
+  // the configured waypoints at the speed limits), 10.068 m.
+  EXPECT_NEAR(r.at("path_length_m").get<double>(), 10.068, 0.01);
+  // 15 s of 10 Hz frames, the last one not complete at the end: 149, none too late.
+  EXPECT_EQ(r.at("lio_frames").get<double>(), 149.0);
   EXPECT_EQ(r.at("lio_frames_skipped").get<double>(), 0.0);
-  EXPECT_GT(r.at("map_points").get<double>(), 10000.0);
+  EXPECT_GT(r.at("map_points").get<double>(), 36000.0);
   EXPECT_GT(r.at("lio_ms").at("median").get<double>(), 0.0);
   EXPECT_EQ(r.at("nmpc_failures").get<double>(), 0.0);
   for (const char* f : {"trajectories.csv", "top_view.csv", "map.ply"}) {

@@ -25,15 +25,17 @@ TEST(OscillatorExampleTest, FiguresMatchTheory) {
   ASSERT_EQ(RunExample("--out " + out.string()), 0);
   std::ifstream in(out / "results.json");
   const auto results = nlohmann::json::parse(in);
-  EXPECT_LT(results.at("max_abs_error_vs_analytic").get<double>(), 1e-6);
+  // RK4 at h = 1 ms against the closed form: measured 1.50e-10 m (deterministic); bound 2x.
+  EXPECT_LT(results.at("max_abs_error_vs_analytic").get<double>(), 3e-10);
   // Closed loop: m = 1, k + kp = 139.48, c + kd = 12.4 -> zeta = 0.525, wn = 11.81 rad/s.
   const double wn = std::sqrt(39.47841760435743 + 100.0);
   const double zeta = 12.4 / (2.0 * wn);
   const double overshoot = std::exp(-zeta * M_PI / std::sqrt(1.0 - zeta * zeta));
-  // The 10 ms sample-and-hold adds delay, hence some extra overshoot.
-  EXPECT_NEAR(results.at("overshoot").get<double>(), overshoot, 0.02);
-  EXPECT_GT(results.at("settling_time_s").get<double>(), 0.3);
-  EXPECT_LT(results.at("settling_time_s").get<double>(), 4.0 / (zeta * wn) * 1.2);
+  // The 10 ms sample-and-hold adds delay, hence some extra overshoot: measured 0.1487 against
+  // the continuous loop's 0.1440 (+0.0046); bound 2x the difference.
+  EXPECT_NEAR(results.at("overshoot").get<double>(), overshoot, 0.0095);
+  // 2 % settling: measured 0.6426 s against 4 / (zeta wn) = 0.6452 s (-0.0026); bound 2x.
+  EXPECT_NEAR(results.at("settling_time_s").get<double>(), 4.0 / (zeta * wn), 0.005);
   EXPECT_NEAR(results.at("closed_loop").at("final_position_m").get<double>(), 0.5, 1e-6);
   EXPECT_EQ(results.at("closed_loop").at("control_updates").get<int>(), 500);
   EXPECT_TRUE(std::filesystem::exists(out / "open_loop.csv"));

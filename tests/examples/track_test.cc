@@ -28,18 +28,26 @@ TEST(TrackExampleTest, OneLapOfTheLemniscateTracksWithinTheBound) {
   ASSERT_EQ(r.at("rms_error_m").size(), 1u);
   const double rms = r.at("rms_error_m").at(0).get<double>();
   const double max = r.at("max_error_m").at(0).get<double>();
-  // The goal is < 0.13 m (better than the paper's best trial); a lap flies ~0.03 m.
-  EXPECT_LT(rms, 0.13);
+  // Bounds at about twice the measured figures. This lap (seed 1) measured RMS 0.0274 m and max
+  // 0.0510 m, the same on three runs on a loaded 2-core machine (the NMPC's 0.5 s limit is far
+  // above its slowest solve in these runs, 144 ms, so wall-clock time does not reach the
+  // figures); seeds 2 and 3 fly 0.0243 / 0.0460 and 0.0328 / 0.0501 m. The goal is < 0.13 m.
+  EXPECT_LT(rms, 0.055);
   EXPECT_GT(rms, 0.0);
   EXPECT_GE(max, rms);
-  EXPECT_LT(max, 0.3);
+  EXPECT_LT(max, 0.10);
   EXPECT_EQ(r.at("nmpc_failures").get<double>(), 0.0);
   EXPECT_EQ(r.at("paper_rms_error_m").size(), 3u);
   for (const char* k : {"median", "p99", "max"}) EXPECT_GT(r.at("nmpc_solve_ms").at(k).get<double>(), 0.0);
-  // The vehicle spins while it tracks (the 30 mm plates: ~9 rad/s).
-  EXPECT_GT(std::abs(r.at("mean_yaw_rate_rad_s").get<double>()), 5.0);
-  // Both ablation arms are flown and reported.
-  EXPECT_GT(r.at("ablation").at("nmpc_only").get<double>(), 0.0);
+  // The vehicle spins while it tracks at the 30 mm plates' rate (paper 9.3 rad/s): measured
+  // 9.265 rad/s (seeds 1-3: 9.265-9.270).
+  EXPECT_NEAR(std::abs(r.at("mean_yaw_rate_rad_s").get<double>()), 9.27, 0.1);
+  // Both ablation arms are flown and reported; without INDI the lap is worse: measured 0.0295 m
+  // against 0.0274 (1.077x; seeds 2, 3: 1.08x, 1.04x), half the margin over 1 kept. Behind the
+  // state feed's noise INDI's share is small; tests/diagrams/spinner measures it on the truth.
+  const double nmpc_only = r.at("ablation").at("nmpc_only").get<double>();
+  EXPECT_GT(nmpc_only, 1.035 * rms);
+  EXPECT_LT(nmpc_only, 0.06);
   EXPECT_DOUBLE_EQ(r.at("ablation").at("nmpc_indi").get<double>(), rms);
   for (const char* f : {"track.csv", "errors.csv"}) EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
 }
