@@ -82,9 +82,13 @@ Flight Fly(std::shared_ptr<const systems::planning::Trajectory> trajectory, bool
 TEST(FlightStackTest, HoldsHover) {
   auto hover = std::make_shared<systems::planning::HoverTrajectory>(Eigen::Vector3d(0, 0, 1.0));
   const Flight f = Fly(hover, true, 3.0, 0.0);
-  std::printf("hover rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms\n", f.rms, f.max,
+  std::printf("hover rms %.3g max %.3g failures %.0f/%.0f max solve %.2f ms\n", f.rms, f.max,
               f.failures, f.solves, f.max_solve_ms);
-  EXPECT_LT(f.max, 0.05);
+  // On the true state the flights are deterministic (no solve nears the 1 s limit: the slowest
+  // of these runs on a loaded 2-core machine took 112 ms). Bounds about twice the measured
+  // figures: hover RMS 8.6e-5 m, max 2.6e-4 m.
+  EXPECT_LT(f.rms, 1.7e-4);
+  EXPECT_LT(f.max, 5.2e-4);
   EXPECT_EQ(f.failures, 0);
 }
 
@@ -92,12 +96,12 @@ TEST(FlightStackTest, FliesALemniscateSegment) {
   systems::planning::LemniscateParams lp;
   auto lemniscate = std::make_shared<systems::planning::Lemniscate>(lp);
   const Flight f = Fly(lemniscate, true, 8.0, 0.0);
-  std::printf("lemniscate rms %.4f max %.4f failures %.0f/%.0f max solve %.2f ms median %.2f\n", f.rms, f.max,
+  std::printf("lemniscate rms %.3g max %.3g failures %.0f/%.0f max solve %.2f ms median %.2f\n", f.rms, f.max,
               f.failures, f.solves, f.max_solve_ms, f.median_solve_ms);
-  // The bound is 0.13 m (better than the paper's best trial); with the true state the
-  // stack flies ~0.004 m, so a regression shows long before the bound.
-  EXPECT_LT(f.rms, 0.02);
-  EXPECT_LT(f.max, 0.04);
+  // The goal is 0.13 m (better than the paper's best trial); with the true state the stack
+  // flies RMS 0.00435 m, max 0.00772 m (measured); bounds about 2x.
+  EXPECT_LT(f.rms, 0.009);
+  EXPECT_LT(f.max, 0.016);
   EXPECT_EQ(f.failures, 0);
 }
 
@@ -118,24 +122,32 @@ TEST(FlightStackTest, FliesAMincoWaypointPath) {
       systems::planning::MakeMincoTrajectory(waypoints, options);
   const double end = path->end_time();
   const Flight f = Fly(path, true, end + 1.0, 0.0);
-  std::printf("minco path %.1f s: rms %.4f max %.4f failures %.0f\n", end, f.rms, f.max, f.failures);
-  EXPECT_LT(f.rms, 0.02);
-  EXPECT_LT(f.max, 0.05);
+  std::printf("minco path %.1f s: rms %.3g max %.3g failures %.0f\n", end, f.rms, f.max, f.failures);
+  // Measured RMS 0.00194 m, max 0.00294 m; bounds about 2x.
+  EXPECT_LT(f.rms, 0.004);
+  EXPECT_LT(f.max, 0.006);
   EXPECT_EQ(f.failures, 0);
 }
 
 // The plant is richer than the NMPC's model (plates, rotor drag, inflow, gyroscopics): the
 // disturbance observer measures what the model misses, the NMPC alone leaves it as error; and
-// the NMPC can also drive the motors without INDI (the ablation's other arm).
-TEST(FlightStackTest, TheObserverRemovesTheModelMismatchAndTheAblationFlies) {
+// INDI closes the loop on the measured angular acceleration that the NMPC's model gets only
+// approximately. Each carries a measured share of the lemniscate's tracking (RMS over 2-6 s):
+// all on 0.004876 m, without the observer 0.01664 m (3.41x), without INDI 0.0117 m (2.40x).
+// Each ablation must stay worse by at least half that margin over 1 (2.2x, 1.7x), and every
+// figure within about twice its measured value.
+TEST(FlightStackTest, TheObserverAndIndiEachCarryTheirShareOfTheTracking) {
   auto lemniscate = std::make_shared<systems::planning::Lemniscate>(systems::planning::LemniscateParams{});
   const Flight with = Fly(lemniscate, true, 6.0, 2.0);
   const Flight without = Fly(lemniscate, true, 6.0, 2.0, /*use_observer=*/false);
   const Flight nmpc_only = Fly(lemniscate, false, 6.0, 2.0);
-  std::printf("rms with observer %.4f, without %.4f, NMPC only %.4f\n", with.rms, without.rms,
-              nmpc_only.rms);
-  EXPECT_LT(with.rms, 0.5 * without.rms);
-  EXPECT_LT(nmpc_only.rms, 0.05);
+  std::printf("rms with observer %.4g, without %.4g, NMPC only %.4g; max %.4g, %.4g, %.4g\n", with.rms,
+              without.rms, nmpc_only.rms, with.max, without.max, nmpc_only.max);
+  EXPECT_LT(with.rms, 0.01);
+  EXPECT_GT(without.rms, 2.2 * with.rms);
+  EXPECT_GT(nmpc_only.rms, 1.7 * with.rms);
+  EXPECT_LT(without.rms, 0.033);
+  EXPECT_LT(nmpc_only.rms, 0.024);
   EXPECT_EQ(with.failures + without.failures + nmpc_only.failures, 0);
 }
 
