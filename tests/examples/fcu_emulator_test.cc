@@ -213,6 +213,9 @@ TEST(FcuEmulatorTest, HoverTrimOverTheWire) {
   flyer.livox_imus.resize(livox_imus);
 
   // HIGHRES_IMU: every 5 ms of simulated time from 0, at rest in the spinning hover (FRD).
+  // The counts and the rate are wall-clock figures: measured 399-400 samples at 200.01-200.05 Hz
+  // on a loaded 2-core machine (real-time lag up to 103 ms), 162-172 Hz when the lag reached
+  // 200-290 ms on an overloaded one; they keep their bounds.
   ASSERT_GT(flyer.imus.size(), 300u);
   const double span = flyer.imus.back().wall_s - flyer.imus.front().wall_s;
   EXPECT_NEAR((flyer.imus.size() - 1) / span, 200.0, 20.0);
@@ -229,15 +232,19 @@ TEST(FcuEmulatorTest, HoverTrimOverTheWire) {
   }
   acc /= flyer.imus.size();
   gyro /= flyer.imus.size();
-  EXPECT_NEAR(acc.z(), -9.81, 0.3);
-  EXPECT_NEAR(acc.head<2>().norm(), 0.0, 0.3);
-  EXPECT_NEAR(gyro.z(), -trim.spin, 0.3);
-  EXPECT_NEAR(gyro.head<2>().norm(), 0.0, 0.3);
+  // The means are the simulated IMU's (seeded) biases and scale errors: measured acc z -9.7323,
+  // |acc xy| 0.090 m/s^2, gyro z 0.0041 rad/s off the spin, |gyro xy| 0.0077 rad/s, the same on
+  // every run to 1e-4; tolerances 2x.
+  EXPECT_NEAR(acc.z(), -9.81, 0.16);
+  EXPECT_NEAR(acc.head<2>().norm(), 0.0, 0.18);
+  EXPECT_NEAR(gyro.z(), -trim.spin, 0.01);
+  EXPECT_NEAR(gyro.head<2>().norm(), 0.0, 0.016);
 
-  // ESC_STATUS at 500 Hz near the commanded rpm; HEARTBEAT, armed.
+  // ESC_STATUS at 500 Hz near the commanded rpm (measured within 14-29 rpm over seven runs;
+  // tolerance 2x the largest); HEARTBEAT, armed.
   ASSERT_GT(flyer.escs.size(), 800u);
   for (const hw::EscStatus& m : {flyer.escs[flyer.escs.size() / 2], flyer.escs.back()}) {
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.rpm[static_cast<std::size_t>(i)], trim.rpm[i], 100.0) << i;
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.rpm[static_cast<std::size_t>(i)], trim.rpm[i], 60.0) << i;
     EXPECT_EQ(m.rpm[3], 0);
   }
   EXPECT_GE(flyer.heartbeats, 2u);
@@ -250,7 +257,9 @@ TEST(FcuEmulatorTest, HoverTrimOverTheWire) {
     const FrameRx& f = flyer.frames[i];
     EXPECT_EQ(f.index, static_cast<std::int64_t>(i));
     EXPECT_EQ(f.num_emitted, 20000) << "frame " << f.index;
-    EXPECT_GT(f.returns, 15000) << "frame " << f.index;  // the garage surrounds it
+    // The garage surrounds it: measured at least 19,848 returns (152 dropouts) in every frame of
+    // every run; up to twice the dropouts allowed.
+    EXPECT_GT(f.returns, 19690) << "frame " << f.index;
     EXPECT_NEAR(f.start_s, 0.1 * f.index, 1e-9);
   }
   EXPECT_EQ(flyer.bad_imu_packets, 0u);
@@ -258,15 +267,18 @@ TEST(FcuEmulatorTest, HoverTrimOverTheWire) {
   for (std::size_t i = 1; i < flyer.livox_imus.size(); ++i) {
     ASSERT_EQ(flyer.livox_imus[i].h.timestamp_ns - flyer.livox_imus[i - 1].h.timestamp_ns, 5000000u) << i;
   }
+  // One sample's |a| (noise, bias, the mount's centripetal term): measured 1.0150-1.0185 g.
   const hw::LivoxImuSample& s = flyer.livox_imus.back().s;
-  EXPECT_NEAR(std::hypot(s.accel_g[0], s.accel_g[1], s.accel_g[2]), 1.0, 0.1);
+  EXPECT_NEAR(std::hypot(s.accel_g[0], s.accel_g[1], s.accel_g[2]), 1.0, 0.04);
 
   // The truth: armed, hovering where it started, counted.
   EXPECT_EQ(r.value("end_reason", ""), "command_silence");
   EXPECT_TRUE(r.value("armed", false));
   EXPECT_FALSE(r.value("crashed", true));
-  EXPECT_LT(r.at("hover").value("max_error_m", 9.0), 0.3);
-  EXPECT_NEAR(r.value("mean_yaw_rate_rad_s", 0.0), trim.spin, 0.5);
+  // The trim holds it (the command is constant, so its timing does not matter): measured max
+  // error 4.2e-5 m and a mean spin 8.6e-7 rad/s off the trim's, the same on every run; bounds 2x.
+  EXPECT_LT(r.at("hover").value("max_error_m", 9.0), 8.5e-5);
+  EXPECT_NEAR(r.value("mean_yaw_rate_rad_s", 0.0), trim.spin, 2e-6);
   EXPECT_GT(r.at("commands").value("accepted", 0), 300);
   EXPECT_EQ(r.at("failsafe").value("events", -1), 1);  // when the commands stopped
   EXPECT_GE(r.at("messages").at("sent").value("highres_imu", 0), static_cast<int>(flyer.imus.size()));
@@ -294,6 +306,10 @@ TEST(FcuEmulatorTest, SilenceLeavesAGapOfItsLength) {
       sim_gap = 1e-6 * static_cast<double>(flyer.imus[i].m.time_usec - flyer.imus[i - 1].m.time_usec);
     }
   }
+  // The silence is a wall-clock window, so all three gaps follow the machine's lag: measured
+  // 0.508-0.520 s of wall time and 0.505 s of simulated time on a loaded 2-core machine, but
+  // 0.395-0.485 s simulated when the real-time lag reached 200-290 ms on an overloaded one.
+  // They keep their tolerances.
   EXPECT_NEAR(wall_gap, 0.5, 0.06);
   EXPECT_NEAR(sim_gap, 0.5, 0.03);  // the simulation went on
   double livox_gap = 0;
@@ -318,7 +334,8 @@ TEST(FcuEmulatorTest, ZeroCommandDescendsAndSigtermEndsCleanly) {
   const nlohmann::json r = Finish(&flyer, child.get(), out);
   EXPECT_EQ(r.value("end_reason", ""), "signal");
   EXPECT_TRUE(r.value("crashed", false));
-  EXPECT_LT(r.value("min_altitude_m", 9.0), 0.2);
+  // Measured 0.0800 m: the feet 0.09 m under the CoM, less the contact's deflection at impact.
+  EXPECT_NEAR(r.value("min_altitude_m", 9.0), 0.09, 0.02);
   EXPECT_EQ(r.at("failsafe").value("events", -1), 0);
   EXPECT_FALSE(r.at("messages").at("sent").contains("livox_point_packets"));
   if (!HasFailure()) std::filesystem::remove_all(out);
