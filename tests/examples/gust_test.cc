@@ -78,9 +78,11 @@ TEST(GustExampleTest, ShortGustRunWritesTheContract) {
   EXPECT_GE(max_m, mean_m);
   EXPECT_EQ(r.at("nmpc_failures").get<long long>(), 0);
   EXPECT_GT(r.at("nmpc_solve_ms").at("max").get<double>(), 0.0);
-  // It spins, faster in the jet than the 30 mm plates' 9.27 rad/s in still air: measured
-  // 9.434 rad/s (seeds 2, 3: 9.409, 9.407).
-  EXPECT_NEAR(r.at("mean_yaw_rate_rad_s").get<double>(), 9.42, 0.1);
+  // It spins, faster in the jet than in still air: measured 9.434 against 9.263 rad/s (seeds 2,
+  // 3: 9.409 / 9.241, 9.407 / 9.235); the rate within 0.1 rad/s, the jet's share at least half.
+  const double yaw = r.at("mean_yaw_rate_rad_s").get<double>();
+  EXPECT_NEAR(yaw, 9.42, 0.1);
+  EXPECT_GT(yaw, r.at("still_air").at("mean_yaw_rate_rad_s").get<double>() + 0.085);
   // The recovery time is when the deviation last crosses 0.05 m, which is the state feed's own
   // noise floor (still air reaches 0.048 m here, 0.061 m on seed 2): measured 1.3 s on seed 1
   // with the deviation afterwards at most 0.0493 m, and never (the whole 6 s) on seeds 2 and 3.
