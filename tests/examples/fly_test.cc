@@ -101,16 +101,21 @@ TEST(FlyEmulatorTest, HoversFifteenSecondsInRealTimeAndAgreesWithTheSimulator) {
   ASSERT_FALSE(run.emulator.is_null());
   EXPECT_EQ(run.fly.at("stop_reason").get<std::string>(), "duration elapsed") << run.fly_log;
   EXPECT_FALSE(run.fly.at("link_lost").at("detected").get<bool>());
-  // The truth (the emulator's): a hover within 0.1 m RMS, no crash.
+  // The truth (the emulator's): a hover within 0.03 m RMS, no crash.
   const double rms = run.emulator.at("hover").at("rms_error_m").get<double>();
   std::printf("HIL hover: truth RMS %.4f m, max %.4f m; estimate RMS %.4f m; LIO %g frames; NMPC %g solves, %g "
               "failures; lateness p99 %.0f us\n",
               rms, run.emulator.at("hover").at("max_error_m").get<double>(), run.fly.at("hover_rms_m").get<double>(),
               run.fly.at("lio").at("frames").get<double>(), run.fly.at("nmpc").at("solves").get<double>(),
               run.fly.at("nmpc").at("failures").get<double>(), run.fly.at("executor").at("lateness_us").at("p99").get<double>());
-  EXPECT_LE(rms, 0.1);
+  // Measured 0.0120-0.0130 m in three flights (0.0109-0.0144 m over the five runs the
+  // comparison below cites); bound about 2x, which the comparison with the Simulator tightens
+  // further. With another study running on the 2 cores the flight itself can fail (NMPC solves
+  // over the period, the link timing out, RMS of metres), whatever the bound: the test runs
+  // alone (RUN_SERIAL). LIO frames: measured 145-147 of the 150 in every flight that lasted.
+  EXPECT_LE(rms, 0.03);
   EXPECT_FALSE(run.emulator.at("crashed").get<bool>());
-  EXPECT_GT(run.fly.at("lio").at("frames").get<double>(), 100.0);
+  EXPECT_GT(run.fly.at("lio").at("frames").get<double>(), 140.0);
 
   // The same hover in the Simulator: spinner-gust's still-air flight on the LIO, in the same
   // garage at the same point (lio_scene's origin is the emulator's start), 15 s; its metrics
@@ -129,7 +134,10 @@ TEST(FlyEmulatorTest, HoversFifteenSecondsInRealTimeAndAgreesWithTheSimulator) {
   const double sim_yaw = sim.at("still_air").at("mean_yaw_rate_rad_s").get<double>();
   std::printf("Simulator hover: RMS %.4f m, yaw rate %.3f rad/s; HIL: RMS %.4f m, yaw rate %.3f rad/s\n", sim_rms,
               sim_yaw, rms, hil_yaw);
-  EXPECT_NEAR(hil_yaw, sim_yaw, 0.2 * std::abs(sim_yaw));
+  // The spin is the plates': measured 0.05-0.12 % off the Simulator's in three flights (in
+  // flights that failed other checks on a loaded machine 0.02-0.65 %, and 6.5 % in one that
+  // drifted 3.9 m away); tolerance 0.5 %.
+  EXPECT_NEAR(hil_yaw, sim_yaw, 0.005 * std::abs(sim_yaw));
   // The hover sits at the noise floor (~1 cm), where a real-time run varies by a few mm from run
   // to run (0.0109 to 0.0144 m over five runs on this machine against the Simulator's 0.0114):
   // within 20 %, or within 4 mm when 20 % of 1 cm is below that spread.
