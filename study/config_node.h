@@ -3,7 +3,7 @@
 /// @file
 /// Internal to Config (config.h/.cc): the typed value tree, YAML 1.2 scalar classification and
 /// the YAML writer -- everything about configuration values that needs no YAML parser.
-/// Not for use outside examples/support.
+/// Not for use outside study/.
 
 #include <cstddef>
 #include <string>

@@ -29,11 +29,11 @@ constexpr const char* kYaml = R"(controller:
     rate_hz: 100.0
     horizon_stages: 20                   # paper
     stage_dt_s: 0.05                     # paper
-    exact_hessian: false                 # false: Gauss-Newton (the exact one is ~8x slower)
+    exact_hessian: false                 # false: Gauss-Newton (cheaper; see bench_nmpc)
     # Wall-clock limit per solve. In virtual time a slow solve delays nothing, so a study
-    # allows many periods (0.05 s was not enough with four processes on two cores) and
-    # reports the solves over one period (nmpc_over_budget) rather than letting the
-    # machine's load decide the flight; 0: one period (real time, spinner-fly's default).
+    # allows many periods, so that the machine's load does not decide the flight, and
+    # reports the solves over one period (nmpc_over_period: what a flight on hardware would
+    # have lost); 0: one period (real time, spinner-fly's default).
     max_solve_time_s: 0.5
     max_iterations: 30
     tolerance: 1.0e-4                    # Ipopt tol (acceptable at 100x)

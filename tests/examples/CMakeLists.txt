@@ -26,7 +26,7 @@ spinner_test(NAME examples_navigate_test SOURCES navigate_test.cc DEPS nlohmann_
 target_compile_definitions(examples_navigate_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_navigate_test spinner-navigate)
 # spinner-fcu-emulator, flown by a scripted flyer over UDP on loopback.
-spinner_test(NAME examples_fcu_emulator_test SOURCES fcu_emulator_test.cc
+spinner_test(NAME examples_fcu_emulator_test RUN_SERIAL SOURCES fcu_emulator_test.cc
   DEPS nlohmann_json::nlohmann_json spinner_systems_hardware spinner_examples_support spinner_physics
        spinner_deps_sundials_simbody)
 target_compile_definitions(examples_fcu_emulator_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
