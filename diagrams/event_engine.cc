@@ -11,14 +11,14 @@ namespace spinner::systems {
 
 double EventTimeTolerance(double t) { return 1e-12 * std::max(1.0, std::abs(t)); }
 
-namespace {
-
-std::string FormatTime(double t) {
+std::string FormatEventTime(double t) {
   std::ostringstream os;
   os.precision(17);
   os << t;
   return os.str();
 }
+
+namespace {
 
 constexpr double kNoPeriod = std::numeric_limits<double>::infinity();
 
@@ -204,7 +204,7 @@ void EventEngine::CheckContinuousFinite(const Leaf& leaf, const Eigen::VectorXd&
   if (!values.allFinite()) {
     throw std::runtime_error("an unrestricted update of system '" + leaf.system->GetPathName() +
                              "' set a continuous state to a non-finite value at t = " +
-                             FormatTime(root_->get_time()));
+                             FormatEventTime(root_->get_time()));
   }
 }
 

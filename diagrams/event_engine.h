@@ -57,6 +57,9 @@ namespace spinner::systems {
 /// Two event times closer than this are the same time.
 double EventTimeTolerance(double t);
 
+/// A time for an error message, to full precision (17 significant digits).
+std::string FormatEventTime(double t);
+
 /// Handler calls, as the engine counts them (each after the call returned).
 struct EventCounts {
   long long event_times = 0;            ///< distinct times at which periodic events ran

@@ -11,23 +11,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "spinner/study/config_node.h"
+
 namespace spinner::study {
 namespace {
 
 using Json = nlohmann::ordered_json;
 
+// The parts of a dotted key; an empty part (a malformed key) is a program error.
 std::vector<std::string> SplitPath(std::string_view path) {
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t dot = path.find('.', start);
-    const std::string_view part =
-        path.substr(start, dot == std::string_view::npos ? std::string_view::npos : dot - start);
-    if (part.empty()) throw std::logic_error("malformed results key '" + std::string(path) + "'");
-    parts.emplace_back(part);
-    if (dot == std::string_view::npos) return parts;
-    start = dot + 1;
-  }
+  std::vector<std::string> parts = internal::SplitPath(path);
+  if (parts.empty()) throw std::logic_error("malformed results key '" + std::string(path) + "'");
+  return parts;
 }
 
 // The value at `path`, or nullptr.

@@ -3,22 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 
 #include "spinner/diagrams/simulator/runge_kutta4_integrator.h"
 
 namespace spinner::systems {
-namespace {
-
-std::string FormatTime(double t) {
-  std::ostringstream os;
-  os.precision(17);
-  os << t;
-  return os.str();
-}
-
-}  // namespace
 
 /// The leaves' witness functions, as the integrator sees them.
 class Simulator::Witnesses final : public WitnessSet {
@@ -163,9 +152,9 @@ bool Simulator::HandleWitnesses() {
 void Simulator::AdvanceTo(double t_final) {
   if (!initialized_) Initialize();
   if (!(t_final >= context_->get_time()) || !std::isfinite(t_final)) {
-    throw std::logic_error("Simulator::AdvanceTo(" + FormatTime(t_final) +
+    throw std::logic_error("Simulator::AdvanceTo(" + FormatEventTime(t_final) +
                            "): the target must be finite and not before the current time " +
-                           FormatTime(context_->get_time()));
+                           FormatEventTime(context_->get_time()));
   }
   while (context_->get_time() < t_final) {
     HandleDueEvents();
