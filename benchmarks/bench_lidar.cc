@@ -31,7 +31,7 @@
 
 #include "spinner/diagrams/diagram_builder.h"
 #include "spinner/diagrams/simulator/simulator.h"
-#include "spinner/physics/scene_embree.h"
+#include "spinner/physics/scene_embree_internal.h"
 #include "spinner/physics/scene_generators.h"
 #include "spinner/systems/sensors/lidar.h"
 #include "spinner/systems/primitives/prescribed_spin.h"

@@ -19,10 +19,11 @@ add_library(spinner::spinner ALIAS spinner_all)
 install(TARGETS ${spinner_exported} spinner_all EXPORT spinnerTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-# internal/ folders hold headers that include a dependency's own (SUNDIALS): not installed.
+# internal/ folders and *_internal.h headers include a dependency's own (SUNDIALS, Simbody,
+# Embree): not installed; no installed header includes them.
 install(DIRECTORY common systems diagrams physics optimization study vehicle
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/spinner
-  FILES_MATCHING PATTERN "*.h" PATTERN "internal" EXCLUDE)
+  FILES_MATCHING PATTERN "*.h" PATTERN "internal" EXCLUDE PATTERN "*_internal.h" EXCLUDE)
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spinner/configs
   FILES_MATCHING PATTERN "*.yaml")
 

@@ -10,7 +10,7 @@
 
 #include <embree3/rtcore.h>
 
-#include "spinner/physics/scene_embree.h"
+#include "spinner/physics/scene_embree_internal.h"
 
 namespace spinner::physics {
 

@@ -18,7 +18,7 @@
 ///  - SurfaceVoxels: the voxels a surface passes through (for coverage).
 ///
 /// Embree stays in scene.cc (a handle/implementation split: no public header
-/// sees Embree's types); physics/scene_embree.h gives .cc files that need raw
+/// sees Embree's types); physics/scene_embree_internal.h gives .cc files that need raw
 /// Embree (the Lidar benchmark's bare loop) the RTCScene.
 ///
 /// Mesh conventions: triangles list vertex indices counter-clockwise seen
@@ -139,7 +139,7 @@ class Scene {
   /// may be missed.
   std::vector<std::int64_t> CalcSurfaceVoxels(double voxel_m, const Eigen::Vector3d& grid_origin_W) const;
 
-  // --- For physics/scene_embree.h only -----------------------------------------
+  // --- For physics/scene_embree_internal.h only -----------------------------------------
   struct Impl;
   const Impl& impl() const { return *impl_; }
 

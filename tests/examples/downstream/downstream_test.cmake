@@ -34,6 +34,15 @@ foreach(d include/spinner/examples include/spinner/tests include/spinner/build)
   endif()
 endforeach()
 
+# Installed headers stay light: none includes Simbody, Embree, SUNDIALS or Ipopt.
+file(GLOB_RECURSE installed_headers ${prefix}/include/spinner/*.h)
+foreach(h IN LISTS installed_headers)
+  file(STRINGS ${h} heavy REGEX "#[ \t]*include[ \t]*[<\"](Simbody|SimTK|embree3/|cvode/|arkode/|sundials/|nvector/|coin/)")
+  if(heavy)
+    message(FATAL_ERROR "installed header ${h} includes a dependency's own header: ${heavy}")
+  endif()
+endforeach()
+
 run("configuring examples/downstream" ${CMAKE_COMMAND} -S ${SOURCE_DIR}/examples/downstream
     -B ${WORK_DIR}/build -G ${GENERATOR} -DCMAKE_CXX_COMPILER=${CXX} -DCMAKE_BUILD_TYPE=Release
     -DCMAKE_PREFIX_PATH=${prefix})
