@@ -54,6 +54,32 @@ void CsvWriter::AddRow(const double* values, std::size_t count) {
   ++rows_;
 }
 
+void CsvWriter::AddTextRow(const std::vector<std::string>& cells) {
+  if (file_ == nullptr) throw std::logic_error("CsvWriter '" + path_.string() + "': closed");
+  if (cells.size() != columns_) {
+    throw std::invalid_argument("CsvWriter '" + path_.string() + "': row " + std::to_string(rows_) + " has " +
+                                std::to_string(cells.size()) + " values, the header has " + std::to_string(columns_));
+  }
+  line_.clear();
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (i > 0) line_ += ',';
+    const std::string& c = cells[i];
+    if (c.find_first_of(",\"\r\n") == std::string::npos) {
+      line_ += c;
+      continue;
+    }
+    line_ += '"';
+    for (char ch : c) {
+      if (ch == '"') line_ += '"';
+      line_ += ch;
+    }
+    line_ += '"';
+  }
+  line_ += '\n';
+  std::fwrite(line_.data(), 1, line_.size(), file_);
+  ++rows_;
+}
+
 void CsvWriter::Close() {
   if (file_ == nullptr) return;
   const bool failed = std::ferror(file_) != 0;

@@ -36,6 +36,9 @@ class CsvWriter {
   void AddRow(std::initializer_list<double> row) { AddRow(row.begin(), row.size()); }
   void AddRow(const std::vector<double>& row) { AddRow(row.data(), row.size()); }
   void AddRow(const double* values, std::size_t count);
+  /// A row of text cells (a table that mixes names and numbers, e.g. a sweep's): a cell with
+  /// a comma, quote or line break is quoted as RFC 4180 says (quotes doubled).
+  void AddTextRow(const std::vector<std::string>& cells);
 
   /// Flushes and closes; further rows throw. @throws std::runtime_error on a write error.
   void Close();

@@ -20,6 +20,8 @@ double Seconds(std::chrono::steady_clock::duration d) {
   return std::chrono::duration<double>(d).count();
 }
 
+}  // namespace
+
 std::string FormatDuration(double seconds) {
   char buffer[32];
   if (seconds < 60.0) {
@@ -33,8 +35,6 @@ std::string FormatDuration(double seconds) {
   }
   return buffer;
 }
-
-}  // namespace
 
 ProgressBar::ProgressBar(std::string label, double t_end, bool enabled)
     : label_(std::move(label)),

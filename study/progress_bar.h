@@ -27,6 +27,9 @@
 
 namespace spinner::study {
 
+/// `12.3 s`, `4m05s`, `2h10m`: a duration as the bar shows it.
+std::string FormatDuration(double seconds);
+
 class ProgressBar {
  public:
   ProgressBar(std::string label, double t_end, bool enabled);
