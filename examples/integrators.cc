@@ -15,7 +15,12 @@
 // exceed study.max_run_wall_s; solver failures go to problems.NAME.failures
 // (examples/support/integrator_sweep.h).
 //
-// results.json, per problem NAME:
+// For sweeps (one process per case): study.method = one method's name runs only it (on every
+// enabled problem; a Simbody one only where there is a peer), `all` (the default) every enabled
+// one. problems.spinner_hover.initial_perturbation (1 sigma per axis, zero by default) offsets
+// the hover's initial state -- and so its reference -- by normal draws seeded with --seed.
+//
+// results.json: `method` (study.method); per problem NAME:
 //   problems.NAME.METHOD                [{tol, error, rhs_evals, steps, wall_s, ...}]
 //   problems.NAME.best_ratio_vs_simbody [{tol, ratio, spinner_method, simbody_method,
 //                                         interpolated_ratio, ...}]
@@ -53,6 +58,7 @@ constexpr const char* kStudyYaml = R"(study:
   tolerances: [1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6, 1.0e-7, 1.0e-8, 1.0e-9, 1.0e-10]
   roundoff_floor: 1.0e-11 # convergence checks: errors below this are round-off
   max_run_wall_s: 5.0     # skip a method's tighter tolerances once a run would take longer
+  method: all             # or one name of integrators.* / simbody_integrators.*: only it runs
 short:
   tolerances: [1.0e-4, 1.0e-6, 1.0e-8]
   repeats: 1
@@ -106,6 +112,11 @@ problems:
     steady_spin: true     # start at the plant's steady spin rate (9.24 rad/s with the 30 mm plates)...
     yaw_rate_rad_s: 9.3   # ...or, if false, at this
     settle_s: 0.0         # > 0: first fly this long (rtol 1e-12) from the trim, then t = 0
+    initial_perturbation: # 1 sigma, each axis, drawn from --seed (0: the trim exactly)
+      position_m: 0.0
+      velocity_m_s: 0.0
+      attitude_rad: 0.0   # a body-frame rotation vector
+      rate_rad_s: 0.0     # body rates
 )";
 
 const study::StudySpec kSpec{
@@ -132,6 +143,7 @@ std::vector<std::string> VisitEnabled(study::Archive* a, const std::string& map,
 
 struct IntegratorsConfig {
   bool short_run = false;
+  std::string method = "all";
   examples::SweepOptions sweep;
   double roundoff_floor = 0;
   examples::ReferenceOptions reference;
@@ -161,9 +173,23 @@ struct IntegratorsConfig {
     std::sort(sweep.tolerances.rbegin(), sweep.tolerances.rend());  // loosest first
     sweep.timing.repeats = short_run ? short_repeats : repeats;
     sweep.timing.min_total_s = short_run ? 0.0 : min_timing_s;
+    const std::vector<std::string> native_names = {"simbody-rk-merson", "simbody-rk-feldberg", "simbody-cpodes-bdf"};
     sweep.methods = VisitEnabled(a, "integrators", systems::IntegratorNames());
-    sweep.natives =
-        VisitEnabled(a, "simbody_integrators", {"simbody-rk-merson", "simbody-rk-feldberg", "simbody-cpodes-bdf"});
+    sweep.natives = VisitEnabled(a, "simbody_integrators", native_names);
+    std::vector<std::string> method_names = {"all"};
+    method_names.insert(method_names.end(), systems::IntegratorNames().begin(), systems::IntegratorNames().end());
+    method_names.insert(method_names.end(), native_names.begin(), native_names.end());
+    s.Visit("method", &method, method_names);
+    if (method != "all") {  // only that one, which its map must not switch off
+      const auto only = [this](std::vector<std::string>* names) {
+        names->erase(std::remove_if(names->begin(), names->end(), [this](const std::string& n) { return n != method; }),
+                     names->end());
+      };
+      only(&sweep.methods);
+      only(&sweep.natives);
+      s.Require("method", sweep.methods.size() + sweep.natives.size() == 1,
+                "names a method switched off by its integrators.* or simbody_integrators.* entry");
+    }
     a->Visit("fixed_step.calibration_steps_per_s", &sweep.calibration_steps_per_s, Positive(1e6));
     a->Visit("fixed_step.max_steps_per_s", &sweep.max_steps_per_s, Positive(1e8));
     std::vector<std::string> sundials;
@@ -201,6 +227,12 @@ struct IntegratorsConfig {
     h.Visit("yaw_rate_rad_s", &hover.yaw_rate_rad_s, Between(-300.0, 300.0));
     h.Require("yaw_rate_rad_s", hover.steady_spin || hover.yaw_rate_rad_s != 0.0, "must be non-zero");
     h.Visit("settle_s", &hover.settle_s, NonNegative(1e3));
+    examples::HoverPerturbation& d = hover.initial_perturbation;
+    study::Archive hp = h.Sub("initial_perturbation");
+    hp.Visit("position_m", &d.position_m, NonNegative(0.5));
+    hp.Visit("velocity_m_s", &d.velocity_m_s, NonNegative(5.0));
+    hp.Visit("attitude_rad", &d.attitude_rad, NonNegative(0.5));
+    hp.Visit("rate_rad_s", &d.rate_rad_s, NonNegative(10.0));
     if (short_run) {  // the CI variant: short.* replaces the durations
       oscillator.duration_s = rigid_body.duration_s = short_s;
       hover.duration_s = short_hover_s;
@@ -213,8 +245,13 @@ void Run(const study::StudyOptions& options, const IntegratorsConfig& c, study::
   std::vector<std::unique_ptr<examples::IntegrationProblem>> problems;
   if (c.oscillator_on) problems.push_back(examples::MakeOscillatorProblem(c.oscillator));
   if (c.rigid_body_on) problems.push_back(examples::MakeRigidBodyProblem(c.rigid_body));
-  if (c.hover_on) problems.push_back(examples::MakeSpinnerHoverProblem(c.hover));
+  if (c.hover_on) {
+    examples::SpinnerHoverParams hover = c.hover;
+    hover.seed = options.seed();  // draws the initial perturbation, if any
+    problems.push_back(examples::MakeSpinnerHoverProblem(hover));
+  }
   results->Set("short", c.short_run);
+  results->Set("method", c.method);
   results->Set("tolerances", c.sweep.tolerances);
   results->Set("repeats", c.sweep.timing.repeats);
   results->Set("min_timing_s", c.sweep.timing.min_total_s);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <random>
 #include <stdexcept>
 #include <utility>
 
@@ -152,6 +154,12 @@ class SpinnerHoverProblem final : public IntegrationProblem {
     if (!(std::isfinite(p.settle_s) && p.settle_s >= 0.0)) {
       throw std::invalid_argument("spinner_hover problem: settle_s must be >= 0");
     }
+    const HoverPerturbation& d = p.initial_perturbation;
+    for (double sigma : {d.position_m, d.velocity_m_s, d.attitude_rad, d.rate_rad_s}) {
+      if (!(std::isfinite(sigma) && sigma >= 0.0)) {
+        throw std::invalid_argument("spinner_hover problem: the initial perturbation's sigmas must be >= 0");
+      }
+    }
     const Eigen::Vector3d position(0.0, 0.0, p.altitude_m);
     systems::DiagramBuilder builder;
     systems_ = AddSpinnerHover(&builder, p.vehicle, p.controller, position);
@@ -173,6 +181,7 @@ class SpinnerHoverProblem final : public IntegrationProblem {
       sim.AdvanceTo(p.settle_s);
       x0_ = sim.get_context().get_continuous_state_vector();
     }
+    if (d.any()) Perturb(d, p.seed);
   }
 
   const systems::System& system() const override { return *diagram_; }
@@ -213,6 +222,29 @@ class SpinnerHoverProblem final : public IntegrationProblem {
   }
 
  private:
+  // x0_ offset as SpinnerHoverParams::initial_perturbation says: the airframe's pose and
+  // velocity only (SetPose, SetVelocity), the rotors and the controller as they are.
+  void Perturb(const HoverPerturbation& d, std::uint64_t seed) {
+    std::mt19937_64 gen(seed);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const auto draw = [&](double sigma) {
+      Eigen::Vector3d n;
+      for (int i = 0; i < 3; ++i) n[i] = normal(gen);
+      return Eigen::Vector3d(sigma * n);
+    };
+    const Eigen::Vector3d dp = draw(d.position_m), dv = draw(d.velocity_m_s);
+    const Eigen::Vector3d dtheta = draw(d.attitude_rad), dw = draw(d.rate_rad_s);
+    auto context = CreateInitialContext();
+    systems::Context& plant = diagram_->GetMutableSubsystemContext(*systems_.plant, context.get());
+    const physics::SpinnerState s = systems_.plant->GetSpinnerState(plant);
+    Eigen::Quaterniond q = s.q_WB.normalized();
+    if (dtheta.norm() > 0.0) q = q * Eigen::Quaterniond(Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized()));
+    q.normalize();
+    systems_.plant->SetPose(&plant, s.p_W + dp, q);
+    systems_.plant->SetVelocity(&plant, q * (s.w_B + dw), s.v_W + dv);
+    x0_ = context->get_continuous_state_vector();
+  }
+
   physics::SpinnerState Airframe(const Eigen::VectorXd& x) const {
     auto context = CreateInitialContext();
     context->SetContinuousState(x);

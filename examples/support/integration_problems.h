@@ -5,6 +5,7 @@
 /// with Simbody's own integrators as its peer) and the SPINNER vehicle spinning in hover under
 /// its hover controller.
 
+#include <cstdint>
 #include <memory>
 
 #include <Eigen/Core>
@@ -61,6 +62,19 @@ std::unique_ptr<IntegrationProblem> MakeRigidBodyProblem(const RigidBodyParams& 
 /// turn at ~1000 rad/s and nothing depends on) and rotor rates (slaved to the commands by the
 /// motor lag) are left out, so is the integral. Scales: q 1, v w_0, z 1. No conserved quantities
 /// (thrust, drag and plates do work); no Simbody peer (the loads come from Spinner blocks).
+///
+/// initial_perturbation (all zero by default: the trimmed state exactly, `seed` unused): the
+/// initial state, after the trim and the settling run, is then offset by independent normal
+/// draws of standard deviation position_m (each axis of p_W), velocity_m_s (each of v_W),
+/// attitude_rad (each component of a body-frame rotation vector: q_WB <- q_WB exp(dtheta)) and
+/// rate_rad_s (each of w_B), from a std::mt19937_64 seeded with `seed` -- twelve draws in that
+/// order whatever the sigmas, so one seed gives the same directions at every size. Rotor
+/// angles and speeds and the altitude integral are left at the trim. The reference and every
+/// method start from that same perturbed state (CreateInitialContext).
+struct HoverPerturbation {
+  double position_m = 0.0, velocity_m_s = 0.0, attitude_rad = 0.0, rate_rad_s = 0.0;
+  bool any() const { return position_m > 0.0 || velocity_m_s > 0.0 || attitude_rad > 0.0 || rate_rad_s > 0.0; }
+};
 struct SpinnerHoverParams {
   physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
   systems::HoverControllerParams controller;  ///< the gains; vehicle fields come from `vehicle`
@@ -69,6 +83,8 @@ struct SpinnerHoverParams {
   double yaw_rate_rad_s = 9.3;  ///< ...or, if false, at this
   double settle_s = 0.0;
   double duration_s = 5.0;
+  HoverPerturbation initial_perturbation;  ///< 1 sigma; zero: the trim exactly
+  std::uint64_t seed = 1;                  ///< of the perturbation's draws
 };
 std::unique_ptr<IntegrationProblem> MakeSpinnerHoverProblem(const SpinnerHoverParams& params);
 

@@ -172,6 +172,8 @@ void ReportSweep(study::Results* results, const std::filesystem::path& dir, cons
     for (const RatioEntry& e : BestRatioVsSimbody(s.sundials, s.simbody)) {
       results->Append(key + ".best_ratio_vs_simbody", Ratio(e));
     }
+  } else if (problem.native_spec() != nullptr) {  // a peer, but none of its integrators ran
+    results->Set(key + ".best_ratio_note", "no Simbody integrator ran (simbody_integrators.*, study.method)");
   } else {
     results->Set(key + ".best_ratio_note", problem.native_note());
   }

@@ -3,7 +3,9 @@
 // the rows, not from the study's own booleans), the rigid body's quaternion drift with
 // projection on, the reference's conservation of energy and momentum, the SPINNER hover
 // problem (converging explicit methods, a steady ~9.3 rad/s spin, no restarts, no
-// Simbody peer), and the output contract's exit status for bad configuration.
+// Simbody peer), and the output contract's exit status for bad configuration. For sweeps: the
+// study.method filter (one method's rows only, at the paths a sweep reads; an unknown name
+// fails naming the key), and the spinner_hover initial perturbation drawn from --seed.
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,6 +19,8 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include "tests/test_utilities/run_study.h"
 
 namespace {
 
@@ -54,6 +58,11 @@ const Json& ShortResults() {
     return Json::parse(in);
   }();
   return results;
+}
+
+Json ReadResults(const std::filesystem::path& out) {
+  std::ifstream in(out / "results.json");
+  return in ? Json::parse(in) : Json::object();
 }
 
 std::vector<Json> SortedByTolDescending(const Json& rows) {
@@ -247,6 +256,134 @@ TEST(IntegratorsStudyTest, WritesCsvAndPlots) {
   EXPECT_TRUE(std::filesystem::exists(out / "oscillator_wall.png"));
 }
 
+TEST(IntegratorsStudyTest, MethodFilterRunsOnlyThatMethodOnEveryProblem) {
+  const auto out = OutDir("method");
+  std::filesystem::remove_all(out);
+  ASSERT_EQ(RunStudy("--set study.short=true --set short.tolerances=[1e-4] --set study.method=arkode-dp --out " +
+                     out.string()),
+            0);
+  const Json r = ReadResults(out);
+  EXPECT_EQ(r.at("method"), "arkode-dp");
+  for (const std::string problem : {"oscillator", "rigid_body", "spinner_hover"}) {
+    SCOPED_TRACE(problem);
+    const Json& p = r.at("problems").at(problem);
+    EXPECT_EQ(p.at("methods"), Json::array({"arkode-dp"}));
+    for (const std::string& m : kSpinnerMethods) EXPECT_EQ(p.contains(m), m == "arkode-dp") << m;
+    for (const std::string& m : kSimbodyMethods) EXPECT_FALSE(p.contains(m)) << m;
+    // The paths a sweep reads: problems.<problem>.arkode-dp.0.{error, rhs_evals, steps, wall_s}.
+    ASSERT_EQ(p.at("arkode-dp").size(), 1u);
+    const Json& row = p.at("arkode-dp").at(0);
+    EXPECT_EQ(row.at("tol").get<double>(), 1e-4);
+    EXPECT_GT(row.at("rhs_evals").get<long long>(), 0);
+    EXPECT_GT(row.at("steps").get<long long>(), 0);
+    EXPECT_GT(row.at("wall_s").get<double>(), 0.0);
+    EXPECT_LE(row.at("error").get<double>(), 6.0 * 1e-4);  // as in the full sweep's bounds
+  }
+  // The rigid body has a Simbody peer, but none ran: no ratios, and a note that says so.
+  const Json& body = r.at("problems").at("rigid_body");
+  EXPECT_FALSE(body.contains("best_ratio_vs_simbody"));
+  EXPECT_NE(body.at("best_ratio_note").get<std::string>().find("study.method"), std::string::npos);
+  // A Simbody method runs only where there is a peer.
+  const auto native = OutDir("method-native");
+  std::filesystem::remove_all(native);
+  ASSERT_EQ(RunStudy("--set study.short=true --set short.tolerances=[1e-4] --set problems.oscillator.enabled=false "
+                     "--set problems.spinner_hover.enabled=false --set study.method=simbody-rk-merson --out " +
+                     native.string()),
+            0);
+  const Json n = ReadResults(native).at("problems").at("rigid_body");
+  EXPECT_EQ(n.at("methods"), Json::array({"simbody-rk-merson"}));
+  EXPECT_EQ(n.at("simbody-rk-merson").size(), 1u);
+  EXPECT_FALSE(n.contains("arkode-dp"));
+  std::filesystem::remove_all(out);
+  std::filesystem::remove_all(native);
+}
+
+TEST(IntegratorsStudyTest, UnknownOrDisabledMethodExitsWithStatus2NamingTheKey) {
+  const std::string out = "--out " + OutDir("bad-method").string();
+  const auto err = OutDir("bad-method.stderr");
+  EXPECT_EQ(::spinner::testing::RunStudyBinary("spinner-integrators", out + " --set study.method=rk5", err), 2);
+  const std::string unknown = ::spinner::testing::ReadFile(err);
+  EXPECT_NE(unknown.find("'study.method'"), std::string::npos) << unknown;
+  for (const char* valid : {"all", "rk4", "cvode-bdf", "arkode-dirk", "simbody-cpodes-bdf"}) {
+    EXPECT_NE(unknown.find(valid), std::string::npos) << valid << " in " << unknown;  // the valid names
+  }
+  EXPECT_EQ(std::count(unknown.begin(), unknown.end(), '\n'), 1) << unknown;  // one line
+  EXPECT_EQ(::spinner::testing::RunStudyBinary("spinner-integrators",
+                                               out + " --set study.method=rk4 --set integrators.rk4=false", err),
+            2);
+  EXPECT_NE(::spinner::testing::ReadFile(err).find("'study.method'"), std::string::npos);
+  std::filesystem::remove(err);
+}
+
+// spinner_hover alone, arkode-verner at 1e-8, its initial state perturbed (`perturbation`
+// holds --set arguments) and drawn from `seed`.
+Json HoverCase(const std::string& name, int seed, const std::string& perturbation) {
+  const auto out = OutDir(name);
+  std::filesystem::remove_all(out);
+  const int status = RunStudy("--set study.short=true --set short.tolerances=[1e-8] --set study.method=arkode-verner "
+                              "--set problems.oscillator.enabled=false --set problems.rigid_body.enabled=false " +
+                              perturbation + " --seed " + std::to_string(seed) + " --out " + out.string());
+  EXPECT_EQ(status, 0);
+  Json p = ReadResults(out)["problems"]["spinner_hover"];
+  std::filesystem::remove_all(out);
+  return p;
+}
+
+TEST(IntegratorsStudyTest, SpinnerHoverInitialPerturbationFollowsTheSeed) {
+  const std::string key = " --set problems.spinner_hover.initial_perturbation.";
+  const std::string all = key + "position_m=0.05" + key + "velocity_m_s=0.1" + key + "attitude_rad=0.05" + key +
+                          "rate_rad_s=0.2";
+  const Json a = HoverCase("seed3", 3, all), b = HoverCase("seed3-again", 3, all), c = HoverCase("seed4", 4, all);
+  ASSERT_TRUE(a.contains("arkode-verner") && b.contains("arkode-verner") && c.contains("arkode-verner"));
+  // The same seed: the same problem, to the bit (the wall time aside).
+  for (const char* f : {"error", "rhs_evals", "steps"}) {
+    EXPECT_EQ(a.at("arkode-verner").at(0).at(f), b.at("arkode-verner").at(0).at(f)) << f;
+  }
+  EXPECT_EQ(a.at("reference").at("initial_state"), b.at("reference").at("initial_state"));
+  EXPECT_EQ(a.at("reference").at("final_state"), b.at("reference").at("final_state"));
+  // Another seed: another initial state, final state and error.
+  EXPECT_NE(a.at("reference").at("initial_state"), c.at("reference").at("initial_state"));
+  EXPECT_NE(a.at("reference").at("final_state").at("altitude_m"), c.at("reference").at("final_state").at("altitude_m"));
+  EXPECT_NE(a.at("arkode-verner").at(0).at("error"), c.at("arkode-verner").at(0).at("error"));
+  for (const Json* p : {&a, &c}) {
+    const Json& x0 = p->at("reference").at("initial_state");
+    // Perturbed: off the trim (1 m, level, at rest, w_B = (0, 0, 9.25)) by about the sigmas
+    // (seed 3: altitude 0.912 m, offset 0.069 m, speed 0.24 m/s, tilt 0.083 rad, roll-pitch
+    // rate 0.11 rad/s), within 5 sigma.
+    EXPECT_GT(std::abs(x0.at("altitude_m").get<double>() - 1.0) + x0.at("horizontal_offset_m").get<double>(), 1e-3);
+    EXPECT_GT(x0.at("speed_m_s").get<double>(), 1e-3);
+    EXPECT_GT(x0.at("tilt_rad").get<double>(), 1e-3);
+    EXPECT_GT(x0.at("roll_pitch_rate_rad_s").get<double>(), 1e-3);
+    EXPECT_LT(x0.at("horizontal_offset_m").get<double>(), 5 * 0.05 * std::sqrt(2.0));
+    EXPECT_LT(x0.at("tilt_rad").get<double>(), 5 * 0.05 * std::sqrt(2.0));
+    // The reference starts from the same perturbed state: a tight run agrees with it to about
+    // its tolerance, not to the perturbation's 0.05 (measured 7.1e-10 and 8.9e-10 at 1e-8 on
+    // seeds 3 and 4, check errors 3.7e-14 and 1.3e-14; bounds about 2x).
+    EXPECT_LT(p->at("arkode-verner").at(0).at("error").get<double>(), 2e-9);
+    EXPECT_LT(p->at("reference").at("check_error").get<double>(), 1e-13);
+  }
+}
+
+TEST(IntegratorsStudyTest, UnperturbedHoverIgnoresTheSeedAndEachSigmaMovesItsOwnPart) {
+  // No perturbation (the default): the trim exactly, whatever --seed says.
+  const Json p = HoverCase("unperturbed-seed7", 7, "");
+  const Json& x0 = p.at("reference").at("initial_state");
+  EXPECT_EQ(x0.at("altitude_m").get<double>(), 1.0);
+  EXPECT_EQ(x0.at("horizontal_offset_m").get<double>(), 0.0);
+  EXPECT_EQ(x0.at("speed_m_s").get<double>(), 0.0);
+  EXPECT_EQ(x0.at("tilt_rad").get<double>(), 0.0);
+  EXPECT_EQ(x0, HoverCase("unperturbed-seed1", 1, "").at("reference").at("initial_state"));
+  // Only position_m: the position moves, the attitude and velocities stay the trim's.
+  const Json pos =
+      HoverCase("position-only", 3, " --set problems.spinner_hover.initial_perturbation.position_m=0.05");
+  const Json& xp = pos.at("reference").at("initial_state");
+  EXPECT_GT(std::abs(xp.at("altitude_m").get<double>() - 1.0) + xp.at("horizontal_offset_m").get<double>(), 1e-3);
+  for (const char* f : {"speed_m_s", "tilt_rad", "roll_pitch_rate_rad_s", "yaw_rate_rad_s", "rotor_rpm_mean",
+                        "altitude_integral_m_s"}) {
+    EXPECT_EQ(xp.at(f), x0.at(f)) << f;
+  }
+}
+
 TEST(IntegratorsStudyTest, BadConfigurationExitsWithStatus2) {
   const std::string out = "--out " + OutDir("bad").string();
   EXPECT_EQ(RunStudy(out + " --set study.shortt=true"), 2);
@@ -256,6 +393,7 @@ TEST(IntegratorsStudyTest, BadConfigurationExitsWithStatus2) {
   EXPECT_EQ(RunStudy(out + " --set reference.integrator=rk4"), 2);
   EXPECT_EQ(RunStudy(out + " --set problems.rigid_body.w0_body_rad_s=[1,2]"), 2);
   EXPECT_EQ(RunStudy(out + " --set problems.spinner_hover.settle_s=-1"), 2);
+  EXPECT_EQ(RunStudy(out + " --set problems.spinner_hover.initial_perturbation.position_m=-0.1"), 2);
   EXPECT_EQ(RunStudy(out + " --set spinner.airframe.mass_kg=-1"), 2);
   EXPECT_EQ(RunStudy("--help"), 0);
 }
