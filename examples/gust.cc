@@ -21,6 +21,10 @@
 // delays nothing). Deviation d(t) = |p(t) - p_hover| (true position) over [gust_on_s,
 // duration_s]: its maximum and mean, the recovery (examples/support/recovery.h), the same in
 // still air, the NMPC's fallbacks (nmpc_failures) and solves over one period (nmpc_over_period).
+// study.still_air: false skips the still-air flight (for sweeps, which only need the gusted
+// one): results.json then has no still_air.* and no flights.still_air.*, nmpc_failures and
+// nmpc_* are the gusted flight's, gust.csv and the figures have no still_* columns, and
+// nmpc_still_air.csv is not written. setup.still_air records the choice.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -57,6 +61,7 @@ constexpr const char* kStudyYaml = R"(study:
   recovery_hold_s: 1.0                  # ... and for at least this long before the end
   sample_period_s: 0.01                 # CSV and metrics sampling
   start_s: 0.0                          # flight clock start
+  still_air: true                       # false: fly only with the fan (no still_air.* results)
   integrator: rk4
   step_s: 0.001                         # fixed-step methods
   rtol: 1.0e-6                          # variable-step methods (also atol)
@@ -82,6 +87,7 @@ struct GustConfig {
   examples::FlightParams flight;
   Eigen::Vector3d hover = Eigen::Vector3d::Zero();
   double gust_on_s = 0, duration_s = 0, threshold_m = 0, hold_s = 0, sample_s = 0, start_s = 0;
+  bool still_air = true;  // also fly in still air
   examples::IntegratorChoice integrator;
   physics::WindFieldParams wind;  // the fan (and turbulence)
   double paper_max = 0, paper_mean = 0, paper_recovery = 0;
@@ -109,6 +115,7 @@ struct GustConfig {
     s.Require({"recovery_hold_s", "duration_s"}, hold_s < gust_s, "recovery_hold_s must be shorter than the gust");
     s.Visit("sample_period_s", &sample_s, Positive(1.0));
     s.Require({"sample_period_s", "duration_s"}, sample_s <= gust_s / 10, "the gust must last 10 samples at least");
+    s.Visit("still_air", &still_air);
     integrator.Serialize(&s);  // integrator, step_s, rtol
     s.Require({"step_s", "sample_period_s"}, integrator.config.step <= sample_s, "step_s above sample_period_s");
     examples::VisitTurbulence(a, "study.turbulence", true, &wind.dryden);
@@ -149,18 +156,18 @@ void Run(const study::StudyOptions& options, const GustConfig& c, study::Results
   // With estimator = lio the vehicle hovers in lio_scene (the garage's aisle by default).
   const std::unique_ptr<physics::Scene> lio_scene = examples::LoadLioSceneIfNeeded(c.flight, options.config());
   const auto gusted = Fly(c, c.wind, lio_scene.get(), options, "gust");
-  const auto still = Fly(c, physics::WindFieldParams{}, lio_scene.get(), options, "still air");
+  const std::unique_ptr<examples::SimulatedFlight> still =
+      c.still_air ? Fly(c, physics::WindFieldParams{}, lio_scene.get(), options, "still air") : nullptr;
   const double late_window_s = std::min(5.0, 0.25 * (c.duration_s - c.gust_on_s));
   const auto recovery = [&](const examples::SimulatedFlight& f) {
     return examples::CalcRecovery(f.trace().t, f.trace().tracking_error, c.gust_on_s, c.threshold_m, c.hold_s,
                                   c.sample_s, c.duration_s, late_window_s);
   };
   const examples::WindowStats g = examples::CalcWindowStats(gusted->trace(), c.gust_on_s - 1e-9);
-  const examples::WindowStats s = examples::CalcWindowStats(still->trace(), c.gust_on_s - 1e-9);
-  const examples::Recovery gr = recovery(*gusted), sr = recovery(*still);
-  const double failures = gusted->nmpc_failures() + still->nmpc_failures();
+  const examples::Recovery gr = recovery(*gusted);
+  const double failures = gusted->nmpc_failures() + (still ? still->nmpc_failures() : 0);
   examples::NmpcLog nmpc = gusted->nmpc();
-  nmpc.Append(still->nmpc());
+  if (still) nmpc.Append(still->nmpc());
 
   // --- results.json -------------------------------------------------------------------------
   results->Set("max_deviation_m", g.max);
@@ -171,14 +178,19 @@ void Run(const study::StudyOptions& options, const GustConfig& c, study::Results
   results->Set("paper_max_deviation_m", c.paper_max);
   results->Set("paper_mean_deviation_m", c.paper_mean);
   results->Set("paper_recovery_time_s", c.paper_recovery);
-  results->Set("still_air.max_deviation_m", s.max);
-  results->Set("still_air.mean_deviation_m", s.mean);
-  results->Set("still_air.rms_deviation_m", s.rms);
-  results->Set("still_air.mean_yaw_rate_rad_s", s.mean_yaw_rate);
-  // The same recovery test on the still-air flight: the threshold against the noise floor.
-  results->Set("still_air.recovered", sr.recovered);
-  results->Set("still_air.recovery_time_s", sr.recovery_s);
-  results->Set("still_air.nmpc_failures", static_cast<long long>(still->nmpc_failures()));
+  examples::WindowStats s;
+  if (still) {
+    s = examples::CalcWindowStats(still->trace(), c.gust_on_s - 1e-9);
+    const examples::Recovery sr = recovery(*still);
+    results->Set("still_air.max_deviation_m", s.max);
+    results->Set("still_air.mean_deviation_m", s.mean);
+    results->Set("still_air.rms_deviation_m", s.rms);
+    results->Set("still_air.mean_yaw_rate_rad_s", s.mean_yaw_rate);
+    // The same recovery test on the still-air flight: the threshold against the noise floor.
+    results->Set("still_air.recovered", sr.recovered);
+    results->Set("still_air.recovery_time_s", sr.recovery_s);
+    results->Set("still_air.nmpc_failures", static_cast<long long>(still->nmpc_failures()));
+  }
   results->Set("nmpc_failures", static_cast<long long>(failures));
   study::SetSolveTimeStats(results, "nmpc", nmpc.solve_ms, 1e3 / c.flight.stack.nmpc.rate_hz);
   results->Set("mean_yaw_rate_rad_s", g.mean_yaw_rate);
@@ -203,7 +215,9 @@ void Run(const study::StudyOptions& options, const GustConfig& c, study::Results
   results->Set("setup.step_s", c.integrator.config.step);
   results->Set("setup.nmpc_rate_hz", c.flight.stack.nmpc.rate_hz);
   results->Set("setup.indi", c.flight.stack.use_indi);
+  results->Set("setup.still_air", c.still_air);
   for (const auto& [flight, name] : {std::pair{gusted.get(), "gust"}, std::pair{still.get(), "still_air"}}) {
+    if (flight == nullptr) continue;
     results->Set("flights." + std::string(name) + ".wall_s", flight->wall_s());
     results->Set("flights." + std::string(name) + ".steps", flight->integrator_steps());
     results->Set("flights." + std::string(name) + ".nmpc_solves", static_cast<long long>(flight->nmpc_solves()));
@@ -214,33 +228,41 @@ void Run(const study::StudyOptions& options, const GustConfig& c, study::Results
   study::CsvTable table;
   table.Add("t", gusted->trace().t);
   for (const auto& [flight, tag] : {std::pair{gusted.get(), ""}, std::pair{still.get(), "still_"}}) {
+    if (flight == nullptr) continue;
     for (const auto& [name, column] : kGustColumns) table.Add(tag + std::string(name), flight->trace().Column(column));
   }
   table.AddConstant("threshold_m", c.threshold_m);
   table.Write(options.out_dir() / "gust.csv");
   // Every NMPC update of each flight (the time is the first step after it).
   gusted->nmpc().Write(options.out_dir() / "nmpc_gust.csv");
-  still->nmpc().Write(options.out_dir() / "nmpc_still_air.csv");
-  const auto figure = [&](const char* file, std::vector<std::string> y, const char* title, const char* ylabel) {
+  if (still) still->nmpc().Write(options.out_dir() / "nmpc_still_air.csv");
+  // Each figure's columns: the gusted flight's, the still-air flight's (if flown), the rest.
+  const auto figure = [&](const char* file, std::vector<std::string> y, std::vector<std::string> still_y,
+                          std::vector<std::string> other_y, const std::string& title, const char* ylabel) {
+    if (still) y.insert(y.end(), still_y.begin(), still_y.end());
+    y.insert(y.end(), other_y.begin(), other_y.end());
     results->AddFigure({file, "gust.csv", "t", std::move(y), title, "t [s]", ylabel});
   };
-  figure("position.png", {"x_m", "y_m", "z_m", "still_x_m", "still_y_m", "still_z_m"},
-         "Position with the fan (on at t = gust_on_s) and in still air", "position [m]");
-  figure("attitude.png", {"roll_rad", "pitch_rad", "still_roll_rad", "still_pitch_rad"},
-         "Roll and pitch (ZYX Euler) with the fan and in still air", "angle [rad]");
-  figure("yaw_rate.png", {"yaw_rate_rad_s", "still_yaw_rate_rad_s"}, "Yaw rate with the fan and in still air",
+  const std::string and_still = still ? " and in still air" : "";
+  figure("position.png", {"x_m", "y_m", "z_m"}, {"still_x_m", "still_y_m", "still_z_m"}, {},
+         "Position with the fan (on at t = gust_on_s)" + and_still, "position [m]");
+  figure("attitude.png", {"roll_rad", "pitch_rad"}, {"still_roll_rad", "still_pitch_rad"}, {},
+         "Roll and pitch (ZYX Euler) with the fan" + and_still, "angle [rad]");
+  figure("yaw_rate.png", {"yaw_rate_rad_s"}, {"still_yaw_rate_rad_s"}, {}, "Yaw rate with the fan" + and_still,
          "yaw rate [rad/s]");
-  figure("deviation.png", {"deviation_m", "still_deviation_m", "threshold_m"},
+  figure("deviation.png", {"deviation_m"}, {"still_deviation_m"}, {"threshold_m"},
          "Deviation from the hover point (threshold: recovered)", "|p - p_hover| [m]");
-  figure("wind.png", {"wind_speed_m_s", "still_wind_speed_m_s"}, "Wind speed at the vehicle", "wind speed [m/s]");
+  figure("wind.png", {"wind_speed_m_s"}, {"still_wind_speed_m_s"}, {}, "Wind speed at the vehicle",
+         "wind speed [m/s]");
 
   if (options.quiet()) return;
   std::printf("gust: max %.3f m (paper %.2f), mean %.3f m (paper %.2f), recovery %.2f s%s (paper %.0f)\n", g.max,
               c.paper_max, g.mean, c.paper_mean, gr.recovery_s, gr.recovered ? "" : " (not recovered)",
               c.paper_recovery);
-  std::printf("  still air: max %.3f m, mean %.3f m; NMPC failures %.0f; solve median %.2f ms, p99 %.2f ms; yaw rate "
-              "%.2f rad/s\n", s.max, s.mean, failures, study::Percentile(nmpc.solve_ms, 0.5),
-              study::Percentile(nmpc.solve_ms, 0.99), g.mean_yaw_rate);
+  if (still) std::printf("  still air: max %.3f m, mean %.3f m;", s.max, s.mean);
+  std::printf("%s NMPC failures %.0f; solve median %.2f ms, p99 %.2f ms; yaw rate %.2f rad/s\n", still ? "" : " ",
+              failures, study::Percentile(nmpc.solve_ms, 0.5), study::Percentile(nmpc.solve_ms, 0.99),
+              g.mean_yaw_rate);
 }
 
 }  // namespace

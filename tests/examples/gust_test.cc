@@ -1,6 +1,7 @@
 // Runs spinner-gust as a user would, on a short variant (8 s, the fan on at 2 s), and checks
 // the output contract: every results.json key, finite values, the gust pushes the vehicle
-// further than still air, no NMPC failures; and that a bad key exits with status 2, naming it.
+// further than still air, no NMPC failures; that study.still_air=false flies the same gusted
+// flight alone; and that a bad key exits with status 2, naming it.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -36,7 +37,47 @@ void ExpectFiniteNumbers(const nlohmann::json& j, const std::string& path) {
   }
 }
 
-TEST(GustExampleTest, ShortGustRunWritesTheContract) {
+// With study.still_air=false, the same short run flies only the gusted flight; `both` is the
+// results of the run with both flights.
+void ExpectOnlyTheSameGustedFlight(const nlohmann::json& both) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-gust-no-still-air";
+  std::filesystem::remove_all(out);
+  ASSERT_EQ(RunStudy("--out " + out.string() + kShort + " --set study.still_air=false"), 0);
+  std::ifstream in(out / "results.json");
+  const auto r = nlohmann::json::parse(in);
+  ASSERT_TRUE(both.contains("still_air"));
+  EXPECT_FALSE(r.contains("still_air"));
+  EXPECT_FALSE(r.at("flights").contains("still_air"));
+  EXPECT_TRUE(r.at("flights").contains("gust"));
+  EXPECT_FALSE(r.at("setup").at("still_air").get<bool>());
+  EXPECT_TRUE(both.at("setup").at("still_air").get<bool>());
+  ExpectFiniteNumbers(r, "");
+  // The gusted flight is the same flight (same seed, same noise): it does not depend on whether
+  // the still-air one is flown.
+  for (const char* key : {"max_deviation_m", "mean_deviation_m", "recovery_time_s", "mean_yaw_rate_rad_s"}) {
+    EXPECT_DOUBLE_EQ(r.at(key).get<double>(), both.at(key).get<double>()) << key;
+  }
+  EXPECT_EQ(r.at("recovered"), both.at("recovered"));
+  EXPECT_EQ(r.at("flights").at("gust").at("steps"), both.at("flights").at("gust").at("steps"));
+  EXPECT_EQ(r.at("flights").at("gust").at("nmpc_solves"), both.at("flights").at("gust").at("nmpc_solves"));
+  EXPECT_EQ(r.at("nmpc_failures").get<long long>(), 0);
+  // No still-air columns, files or series.
+  std::ifstream csv(out / "gust.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.find("still_"), std::string::npos) << header;
+  EXPECT_NE(header.find("deviation_m"), std::string::npos) << header;
+  EXPECT_FALSE(std::filesystem::exists(out / "nmpc_still_air.csv"));
+  EXPECT_TRUE(std::filesystem::exists(out / "nmpc_gust.csv"));
+  ASSERT_EQ(r.at("figures").size(), both.at("figures").size());
+  for (const auto& f : r.at("figures")) {
+    for (const auto& y : f.at("y")) EXPECT_EQ(y.get<std::string>().rfind("still_", 0), std::string::npos) << y;
+  }
+  std::filesystem::remove_all(out);
+}
+
+// One test, so that ctest (a process per test) flies the two-flight run once.
+TEST(GustExampleTest, ShortGustRunWritesTheContractAndStillAirCanBeSkipped) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-gust-test";
   std::filesystem::remove_all(out);
   ASSERT_EQ(RunStudy("--out " + out.string() + kShort), 0);
@@ -98,6 +139,8 @@ TEST(GustExampleTest, ShortGustRunWritesTheContract) {
   bool deviation_figure = false;
   for (const auto& f : r.at("figures")) deviation_figure |= f.at("file") == "deviation.png";
   EXPECT_TRUE(deviation_figure);
+
+  ExpectOnlyTheSameGustedFlight(r);
 }
 
 TEST(GustExampleTest, BadConfigKeyExitsWithStatus2NamingIt) {
@@ -108,6 +151,8 @@ TEST(GustExampleTest, BadConfigKeyExitsWithStatus2NamingIt) {
   EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.fan_diameter_m=-0.5", err), 2);
   EXPECT_NE(ReadFile(err).find("study.fan_diameter_m"), std::string::npos) << ReadFile(err);
   EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.integrator=euler2", err), 2);
+  EXPECT_EQ(RunStudy("--out " + out.string() + " --set study.still_air=maybe", err), 2);
+  EXPECT_NE(ReadFile(err).find("study.still_air"), std::string::npos) << ReadFile(err);
   EXPECT_EQ(RunStudy("--out " + out.string() + " --set controller.nmpc.rate_hz=0", err), 2);
   EXPECT_NE(ReadFile(err).find("controller.nmpc.rate_hz"), std::string::npos) << ReadFile(err);
   EXPECT_EQ(RunStudy("--out " + out.string() + " --set sensors.state.sigma_position_m=-1", err), 2);
