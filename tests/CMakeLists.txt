@@ -2,6 +2,8 @@
 add_subdirectory(systems/framework)
 add_subdirectory(vehicle)
 add_subdirectory(study)
+add_subdirectory(study/sweep)
+add_subdirectory(tools/sweep)
 add_subdirectory(systems/primitives)
 add_subdirectory(diagrams)
 add_subdirectory(diagrams/simulator)
