@@ -168,11 +168,12 @@ void Results::AddFigure(const FigureSpec& figure) {
     throw std::invalid_argument("figure file '" + figure.file +
                                 "' must be a plain file name ending in .png");
   }
-  if (figure.kind != "line" && figure.kind != "xy" && figure.kind != "map" && figure.kind != "violin") {
+  if (figure.kind != "line" && figure.kind != "xy" && figure.kind != "map" && figure.kind != "violin" &&
+      figure.kind != "scatter" && figure.kind != "cdf") {
     throw std::invalid_argument("figure '" + figure.file + "': unknown kind '" + figure.kind +
-                                "' (expected line, xy, map or violin)");
+                                "' (expected line, xy, map, violin, scatter or cdf)");
   }
-  const bool line = figure.kind == "line";
+  const bool line = figure.kind == "line" || figure.kind == "scatter";
   if (figure.csv.empty() || (line && figure.x.empty()) || figure.y.empty()) {
     throw std::invalid_argument("figure '" + figure.file + "' needs a csv" +
                                 (line ? ", an x" : "") + " and y columns");

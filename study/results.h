@@ -45,6 +45,8 @@ namespace spinner::study {
 /// * "violin": each y column is one distribution (e.g. the error of one trial), drawn as a
 ///   violin with the mean as a white point and +/-1 standard deviation as a black bar. x is
 ///   ignored; NaN values are skipped.
+/// * "scatter": each y column against the x column as points (a sweep's figure against a key);
+/// * "cdf": each y column's empirical distribution function (a sweep's figure over its cases).
 /// A results.json figure entry without "kind" is a "line" figure.
 struct FigureSpec {
   std::string file;            ///< output name, `*.png`, written next to results.json
@@ -56,7 +58,7 @@ struct FigureSpec {
   std::string ylabel;          ///< "" -> the y column name(s)
   bool logx = false;
   bool logy = false;
-  std::string kind = "line";   ///< "line", "xy", "map" or "violin"; see above
+  std::string kind = "line";   ///< "line", "xy", "map", "violin", "scatter" or "cdf"; see above
 };
 
 class Results {

@@ -21,6 +21,10 @@ column the x axis, by convention time `t` in seconds). Writes PNGs into OUT_DIR 
   - "violin": each y column is one distribution (e.g. the errors of one trial), drawn as a
     violin with its mean as a white point and +/-1 standard deviation as a black bar; x and
     logx are ignored, gaps left out;
+  - "scatter": each y column against x as points (e.g. a sweep's figure against a swept key);
+    rows with a gap are left out;
+  - "cdf": each y column's empirical distribution function (the fraction of rows at or below
+    each value, e.g. a sweep's figure over its cases); x is ignored, gaps left out;
 * or an entry with "series" instead of "csv"/"x"/"y": several lines, each with its own x,
   drawn with markers (e.g. a work-precision figure, error against cost, log-log):
       {"file": "wp.png", "series": [{"csv": "a.csv", "x": "rhs_evals", "y": "error",
@@ -29,6 +33,9 @@ column the x axis, by convention time `t` in seconds). Writes PNGs into OUT_DIR 
   Each series needs csv, x and y; "label" defaults to y, and "where" keeps only the rows whose
   columns equal the given numbers. Rows keep their order in the CSV; gaps (nan) and, on a log
   axis, values <= 0 are left out. A series with no rows left is skipped.
+
+A CSV may hold text columns (a sweep's status, folder and command); a figure that draws one
+is an error naming its first non-number.
 
 Axis labels come from the header: a unit suffix becomes a unit (`x_m` -> "x [m]",
 `yaw_rate_rad_s` -> "yaw rate [rad/s]"). Empty cells and `nan` are gaps. Runs headless (Agg).
@@ -60,11 +67,19 @@ UNITS = [
 
 MARKERS = ["o", "s", "^", "v", "D", "x", "+", "*", "P", "X", "<", ">"]
 
-KINDS = ("line", "xy", "map", "violin")
+KINDS = ("line", "xy", "map", "violin", "scatter", "cdf")
 
 
 class DataError(Exception):
     """Bad input data; the message names the file and what is wrong."""
+
+
+class TextColumn(list):
+    """A CSV column with a cell that is not a number: an error once a figure draws it."""
+
+    def __init__(self, error):
+        super().__init__()
+        self.error = error
 
 
 def fail(message, status):
@@ -129,11 +144,13 @@ def read_csv(path):
         if len(row) != len(header):
             raise DataError(f"{path}:{line}: {len(row)} values, the header has {len(header)}")
         for name, cell in zip(header, row):
+            if isinstance(columns[name], TextColumn):
+                continue
             cell = cell.strip()
             try:
                 columns[name].append(float(cell) if cell else math.nan)
             except ValueError:
-                raise DataError(f"{path}:{line}: column '{name}': '{cell}' is not a number")
+                columns[name] = TextColumn(f"{path}:{line}: column '{name}': '{cell}' is not a number")
     return header, columns
 
 
@@ -282,17 +299,14 @@ def plot(directory, out_dir):
         if csv_path not in cache:
             cache[csv_path] = read_csv(csv_path)
         header, columns = cache[csv_path]
-        if fig.get("kind") in ("xy", "map", "violin"):
+        if fig.get("kind") in ("xy", "map", "violin", "scatter", "cdf"):
             written.append(plot_columns(plt, out_dir, study, fig, header, columns))
             continue
         x = fig.get("x") or header[0]
         y = fig.get("y") or header[1:]
         if not y:
             raise DataError(f"{csv_path}: only one column; nothing to plot against '{x}'")
-        for column in [x] + list(y):
-            if column not in columns:
-                raise DataError(f"figure {fig['file']}: no column '{column}' in {fig['csv']} "
-                                f"(columns: {', '.join(header)})")
+        check_columns(fig, header, columns, [x] + list(y))
         title = fig.get("title") or (f"{study}: {fig['csv'][:-len('.csv')]}"
                                      if fig.get("default") else study)
         out_path = os.path.join(out_dir, fig["file"])
@@ -308,6 +322,8 @@ def check_columns(fig, header, columns, names):
         if column not in columns:
             raise DataError(f"figure {fig['file']}: no column '{column}' in {fig['csv']} "
                             f"(columns: {', '.join(header)})")
+        if isinstance(columns[column], TextColumn):
+            raise DataError(columns[column].error)
 
 
 def shared_label(columns):
@@ -335,14 +351,40 @@ def trace_label(x, y):
 
 
 def plot_columns(plt, out_dir, study, fig, header, columns):
-    """An "xy" (traces in the plane) or "violin" (one distribution per column) figure."""
+    """An "xy" (traces in the plane), "violin" (one distribution per column), "scatter" (points
+    against x) or "cdf" (each column's distribution function) figure."""
     y = fig["y"]
     check_columns(fig, header, columns, y)
-    logx = bool(fig.get("logx")) and fig["kind"] in ("xy", "map")
+    logx = bool(fig.get("logx")) and fig["kind"] in ("xy", "map", "scatter", "cdf")
     logy = bool(fig.get("logy"))
     out_path = os.path.join(out_dir, fig["file"])
     figure, ax = plt.subplots(figsize=(8, 4.5) if fig["kind"] == "violin" else (7, 6), dpi=120)
-    if fig["kind"] in ("xy", "map"):
+    if fig["kind"] == "scatter":
+        x = fig.get("x") or header[0]
+        check_columns(fig, header, columns, [x])
+        for i, column in enumerate(y):
+            pts = [(a, b) for a, b in zip(columns[x], columns[column])
+                   if not (math.isnan(a) or math.isnan(b) or (logx and a <= 0) or (logy and b <= 0))]
+            ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=14, marker=MARKERS[i % len(MARKERS)],
+                       label=column)
+        xlabel = fig.get("xlabel") or axis_label(x)
+        ylabel = fig.get("ylabel") or y_label(y)
+        if len(y) > 1:
+            ax.legend(fontsize="small")
+    elif fig["kind"] == "cdf":
+        for column in y:
+            values = sorted(v for v in columns[column] if not math.isnan(v) and not (logx and v <= 0))
+            if not values:
+                raise DataError(f"figure {fig['file']}: column '{column}' in {fig['csv']} has no "
+                                "values to draw a distribution of")
+            n = len(values)
+            ax.step(values, [(i + 1) / n for i in range(n)], where="post", label=column, linewidth=1.2)
+        xlabel = fig.get("xlabel") or y_label(y)
+        ylabel = fig.get("ylabel") or "fraction"
+        ax.set_ylim(0, 1.02)
+        if len(y) > 1:
+            ax.legend(fontsize="small")
+    elif fig["kind"] in ("xy", "map"):
         traces = 0
         for i in range(0, len(y), 2):
             if fig["kind"] == "map" and i == 0:

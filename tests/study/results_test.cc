@@ -183,15 +183,15 @@ TEST(ResultsTest, FigureKinds) {
   map.kind = "map";
   EXPECT_EQ(ErrorOf([&] { r.AddFigure(map); }),
             "figure 'map.png': kind 'map' needs y columns in pairs [x1, y1, x2, y2, ...]; got 3 columns");
-  line.file = "scatter.png";
-  line.kind = "scatter";
+  line.file = "pie.png";
+  line.kind = "pie";
   EXPECT_EQ(ErrorOf([&] { r.AddFigure(line); }),
-            "figure 'scatter.png': unknown kind 'scatter' (expected line, xy, map or violin)");
+            "figure 'pie.png': unknown kind 'pie' (expected line, xy, map, violin, scatter or cdf)");
   EXPECT_THROW(r.AddFigure(line), std::invalid_argument);
   line.kind = "line";
   line.x.clear();  // a line figure still needs its x column
   EXPECT_EQ(ErrorOf([&] { r.AddFigure(line); }),
-            "figure 'scatter.png' needs a csv, an x and y columns");
+            "figure 'pie.png' needs a csv, an x and y columns");
   EXPECT_EQ(figures.size(), 3u);
 }
 

@@ -106,12 +106,31 @@ TEST_F(PlotStudyTest, OddXyColumnsFailNamingTheFigure) {
 }
 
 TEST_F(PlotStudyTest, UnknownKindFailsNamingIt) {
-  dir_.Write("results.json", R"({"study": "s", "figures": [{"file": "s.png", "kind": "scatter",
+  dir_.Write("results.json", R"({"study": "s", "figures": [{"file": "s.png", "kind": "pie",
       "csv": "a.csv", "y": ["ref_x_m"]}]})");
   std::string error;
   EXPECT_EQ(Plot(&error), 1);
   EXPECT_NE(error.find("s.png"), std::string::npos) << error;
-  EXPECT_NE(error.find("unknown kind 'scatter'"), std::string::npos) << error;
+  EXPECT_NE(error.find("unknown kind 'pie'"), std::string::npos) << error;
+}
+
+// A sweep's table: text columns beside numbers, a figure against a key, and a CDF.
+TEST_F(PlotStudyTest, ScatterAndCdfFiguresDrawFromATableWithTextColumns) {
+  dir_.Write("sweep.csv", "case,mass,status,rms_m,command\n0000,0.9,ok,0.03,\"spinner-track --set a=1\"\n"
+                          "0001,1.1,exit 3,,spinner-track\n0002,1.0,ok,0.02,spinner-track\n");
+  dir_.Write("results.json", R"({"study": "sweep", "figures": [
+      {"file": "rms_vs_mass.png", "kind": "scatter", "csv": "sweep.csv", "x": "mass", "y": ["rms_m"]},
+      {"file": "cdf_rms.png", "kind": "cdf", "csv": "sweep.csv", "y": ["rms_m"]}]})");
+  std::string error;
+  ASSERT_EQ(Plot(&error), 0) << error;
+  for (const char* name : {"rms_vs_mass.png", "cdf_rms.png"}) {
+    EXPECT_EQ(ReadFile(dir_.path() / name).substr(1, 3), "PNG") << name;
+  }
+  // Drawing a text column is an error naming its first non-number.
+  dir_.Write("results.json", R"({"study": "sweep", "figures": [
+      {"file": "s.png", "kind": "scatter", "csv": "sweep.csv", "x": "mass", "y": ["status"]}]})");
+  EXPECT_EQ(Plot(&error), 1);
+  EXPECT_NE(error.find("sweep.csv:2: column 'status': 'ok' is not a number"), std::string::npos) << error;
 }
 
 TEST_F(PlotStudyTest, MissingColumnAndEmptyViolinNameTheColumn) {
