@@ -317,10 +317,15 @@ SweepSpec SweepSpec::Parse(std::string_view yaml, std::string_view source_view) 
         spec.seeds.push_back(static_cast<std::uint64_t>(Integer(source, seeds[i], "seeds", 0, 1ll << 53)));
       }
     } else if (seeds.IsMap()) {
-      CheckKeys(source, seeds, "seeds.", {"from", "count"});
-      if (!seeds["from"] || !seeds["count"]) Fail(source, seeds, "seeds", "a range needs from and count");
+      CheckKeys(source, seeds, "seeds.", {"from", "count", "per_draw"});
+      if (seeds["per_draw"]) spec.seed_per_draw = Bool(source, seeds["per_draw"], "seeds.per_draw");
+      if (!seeds["from"] || (!seeds["count"] && !spec.seed_per_draw)) {
+        Fail(source, seeds, "seeds", "a range needs from and count (or from and per_draw: true)");
+      }
+      if (spec.seed_per_draw && seeds["count"]) Fail(source, seeds, "seeds", "per_draw takes from, not count");
+      if (spec.seed_per_draw && !root["draws"]) Fail(source, seeds, "seeds.per_draw", "needs draws");
       const auto from = Integer(source, seeds["from"], "seeds.from", 0, 1ll << 53);
-      const auto count = Integer(source, seeds["count"], "seeds.count", 1, 1000000);
+      const auto count = spec.seed_per_draw ? 1 : Integer(source, seeds["count"], "seeds.count", 1, 1000000);
       for (std::int64_t i = 0; i < count; ++i) spec.seeds.push_back(static_cast<std::uint64_t>(from + i));
     } else {
       Fail(source, seeds, "seeds", "expects a list of seeds or {from, count}");
@@ -405,7 +410,8 @@ std::vector<SweepCase> ExpandCases(const SweepSpec& spec) {
           c.id.insert(0, static_cast<std::size_t>(std::max(0, width - static_cast<int>(c.id.size()))), '0');
           c.cell = cell;
           c.draw = spec.draws > 0 ? d : -1;
-          c.seed = spec.seeds[static_cast<std::size_t>(s)];
+          c.seed = spec.seed_per_draw ? spec.seeds.front() + static_cast<std::uint64_t>(d)
+                                      : spec.seeds[static_cast<std::size_t>(s)];
           c.repeat = r;
           c.grid = grid;
           c.drawn = drawn;

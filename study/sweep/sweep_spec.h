@@ -24,7 +24,9 @@
 ///       controller.nmpc.exact_hessian: {choice: [true, false]}
 ///       controller.model_error.com_offset_m: {ball: 0.01, size: 3}  # uniform in a 3-ball
 ///       sensors.imu.gyro_bias_rad_s: {choice: [-0.0087, 0.0087], size: 3}  # per component
-///   seeds: [1, 2, 3]                  # or {from: 1, count: 10}; default [1]
+///   seeds: [1, 2, 3]                  # or {from: 1, count: 10}; default [1]; or
+///                                     # {from: 1, per_draw: true}: draw d runs with seed 1 + d
+///                                     # (its own noise), instead of every draw on every seed
 ///   repeat: 1                         # runs of each case (e.g. to see timing noise)
 ///   quiet: true                       # pass --quiet to the study (default true)
 ///   figures:                          # what to gather from each case's results.json
@@ -100,6 +102,7 @@ struct SweepSpec {
   std::uint64_t draw_seed = 1;
   std::vector<std::pair<std::string, Distribution>> random;
   std::vector<std::uint64_t> seeds{1};
+  bool seed_per_draw = false;    ///< seeds = {seeds[0] + d}: one seed per draw, not crossed
   int repeat = 1;
   bool quiet = true;
   std::vector<FigureSpec> figures;

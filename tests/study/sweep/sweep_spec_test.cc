@@ -86,6 +86,15 @@ TEST(SweepSpecTest, ExpandsCellsDrawsSeedsRepeatsInThatNesting) {
   EXPECT_EQ(args.back().rfind("controller.model_error.com_offset_m=[", 0), 0u) << args.back();
 }
 
+TEST(SweepSpecTest, PerDrawSeedsGiveEachDrawItsOwnSeed) {
+  const std::vector<SweepCase> cases = ExpandCases(SweepSpec::Parse(
+      "study: s\nfigures: {f: f}\ngrid: {g: [1, 2]}\ndraws: {count: 3, keys: {a: {uniform: [0, 1]}}}\n"
+      "seeds: {from: 10, per_draw: true}\n", "s"));
+  ASSERT_EQ(cases.size(), 6u);
+  for (const SweepCase& c : cases) EXPECT_EQ(c.seed, 10u + static_cast<std::uint64_t>(c.draw)) << c.id;
+  EXPECT_EQ(Error("study: s\nfigures: {f: f}\nseeds: {from: 1, per_draw: true}\n"), "s.yaml:3: seeds.per_draw: needs draws");
+}
+
 TEST(SweepSpecTest, DrawsDependOnSeedDrawAndKeyOnly) {
   const std::string base = "study: s\nfigures: {f: f}\ndraws:\n  count: 5\n  seed: 3\n  keys:\n"
                            "    a: {uniform: [0, 1]}\n";
