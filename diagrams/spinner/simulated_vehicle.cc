@@ -20,6 +20,7 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
   systems::ImuParams imu = params.imu;
   imu.seed = params.seed * 4 + 1;
   imu.gravity_W = Eigen::Vector3d(0.0, 0.0, -params.vehicle.gravity_m_s2);
+  imu.vibration.spin = params.vehicle.spin;
   v.imu = builder->AddNamedSystem<systems::Imu>("imu", imu);
   systems::RpmSensorParams rpm = params.rpm;
   rpm.seed = params.seed * 4 + 2;
@@ -34,13 +35,29 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
   builder->Connect(v.plant->get_velocity_output_port(), v.imu->get_velocity_input_port());
   builder->Connect(v.plant->get_acceleration_output_port(), v.imu->get_acceleration_input_port());
   builder->Connect(v.plant->get_rotor_rpm_output_port(), v.rpm_sensor->get_input_port(0));
+  if (v.imu->has_rotor_speed_input_port()) {
+    builder->Connect(v.plant->get_rotor_rpm_output_port(), v.imu->get_rotor_speed_input_port());
+  }
   builder->Connect(v.plant->get_state_output_port(), v.state_sensor->get_input_port(0));
   if (params.scene != nullptr) {
     systems::LidarParams lidar = params.lidar;
     lidar.seed = params.seed * 4 + (1ull << 40);  // streams apart from the other sensors'
+    if (lidar.self_returns.enabled) {
+      lidar.self_returns.hubs_B_m.clear();
+      for (const Eigen::Vector2d& xy : params.vehicle.rotor_xy_m) {
+        lidar.self_returns.hubs_B_m.emplace_back(xy.x(), xy.y(), params.vehicle.hub_height_m);
+      }
+      lidar.self_returns.rotor_radius_m = params.vehicle.rotor_radius_m;
+    }
     v.lidar = builder->AddNamedSystem<systems::Lidar>("lidar", *params.scene, lidar);
+    // The IMU is inside the Mid-360: it sits on the housing's true mount (SetLioMounts tells
+    // the LIO the nominal one).
     systems::ImuParams lidar_imu = params.lidar_imu;
-    systems::SetMid360ImuMount(lidar.p_BS_m, lidar.q_BS, &lidar_imu);
+    Eigen::Vector3d p_BS_true;
+    Eigen::Quaterniond q_BS_true;
+    systems::LidarTrueMount(lidar, &p_BS_true, &q_BS_true);
+    systems::SetMid360ImuMount(p_BS_true, q_BS_true, &lidar_imu);
+    lidar_imu.vibration.spin = params.vehicle.spin;
     lidar_imu.seed = params.seed * 4 + (2ull << 40);
     lidar_imu.gravity_W = imu.gravity_W;
     v.lidar_imu = builder->AddNamedSystem<systems::Imu>("lidar_imu", lidar_imu);
@@ -48,6 +65,9 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
     builder->Connect(v.plant->get_pose_output_port(), v.lidar_imu->get_pose_input_port());
     builder->Connect(v.plant->get_velocity_output_port(), v.lidar_imu->get_velocity_input_port());
     builder->Connect(v.plant->get_acceleration_output_port(), v.lidar_imu->get_acceleration_input_port());
+    if (v.lidar_imu->has_rotor_speed_input_port()) {
+      builder->Connect(v.plant->get_rotor_rpm_output_port(), v.lidar_imu->get_rotor_speed_input_port());
+    }
   }
   return v;
 }

@@ -82,6 +82,43 @@ sensors:
     sigma_attitude_rad: 0.005236
     sigma_rate_rad_s: 0.005
     sigma_rate_bias_rad_s: 0.002
+  # The simulated sensors' imperfections beyond their noise models (systems/sensors/imu.h,
+  # lidar.h). Every one is off (0) by default, and none is told to the estimator or the
+  # controllers: they are errors of the simulated hardware.
+  imu:                                   # the FCU's body IMU (Kakute H7 class; its chip assumed ICM-42688-P)
+    # A constant bias on top of the drawn turn-on bias, per axis. ICM-42688-P (TDK DS-000347):
+    # gyro ZRO 0.5 deg/s typical (0.0087 rad/s; as tabulated in a CSDN comparison of the
+    # datasheets); accel zero-g offset assumed +/-20 mg (0.2 m/s^2), typical of the class.
+    gyro_bias_rad_s: [0.0, 0.0, 0.0]
+    accel_bias_m_s2: [0.0, 0.0, 0.0]
+    gyro_scale_error: [0.0, 0.0, 0.0]    # added to the drawn scale error (0.005 = 0.5 %)
+    gyro_g_sensitivity_rad_s_per_m_s2: [0.0, 0.0, 0.0]  # b_g,i += G_i f_i (0.1 deg/s/g = 1.78e-4)
+    vibration:                           # per rotor and harmonic, rotating in the rotor plane
+      accel_m_s2: 0.0
+      gyro_rad_s: 0.0
+      harmonics: [1.0, 3.0]              # x rotor frequency: 1 imbalance, 3 blade pass (3-blade 51477)
+  lidar_imu:                             # the Mid-360's built-in IMU (ICM-40609)
+    # ICM-40609-D (TDK DS-000330 rev 1.2, features): gyro sensitivity error +/-0.5 %, offset TC
+    # +/-10 mdeg/s/C; accel sensitivity error +/-0.5 %, offset TC +/-0.15 mg/C. Its ZRO and
+    # zero-g initial tolerances were not found: assumed +/-0.5 deg/s (0.0087 rad/s) and
+    # +/-20 mg (0.2 m/s^2), typical of the class.
+    gyro_bias_rad_s: [0.0, 0.0, 0.0]
+    accel_bias_m_s2: [0.0, 0.0, 0.0]
+    gyro_scale_error: [0.0, 0.0, 0.0]
+    gyro_g_sensitivity_rad_s_per_m_s2: [0.0, 0.0, 0.0]
+    vibration:
+      accel_m_s2: 0.0
+      gyro_rad_s: 0.0
+      harmonics: [1.0, 3.0]
+    time_offset_s: 0.0                   # its stamps are t + this: the LiDAR-IMU offset the LIO is not told
+  lidar:                                 # the simulated Mid-360
+    # The housing's true mount is the nominal one composed with this error (in S); its IMU
+    # moves with it. The LIO is told the nominal mount.
+    extrinsic_error_rad: [0.0, 0.0, 0.0] # rotation vector
+    extrinsic_error_m: [0.0, 0.0, 0.0]
+    self_returns: false                  # rays hit the vehicle's own arms and rotor discs
+    self_return_arm_radius_m: 0.008      # assumed: the arms as 16 mm tubes, CoM axis to hub
+    self_return_blade_fraction: 0.18     # the rotor disc's fraction covered by blades (solidity)
 )";
 
 template <int N>
@@ -263,6 +300,50 @@ systems::StateSensorParams LoadStateSensorParams(const study::Config& c) {
     Rethrow(c, "sensors.state", e);
   }
   return p;
+}
+
+namespace {
+
+void LoadImuErrors(const study::Config& c, const std::string& prefix, bool time_offset, systems::ImuParams* p) {
+  p->gyro.bias = Fixed<3>(c, prefix + ".gyro_bias_rad_s");
+  p->accel.bias = Fixed<3>(c, prefix + ".accel_bias_m_s2");
+  p->gyro.scale_error = Fixed<3>(c, prefix + ".gyro_scale_error");
+  p->gyro_g_sensitivity_rad_s_per_m_s2 = Fixed<3>(c, prefix + ".gyro_g_sensitivity_rad_s_per_m_s2");
+  p->vibration.accel_m_s2 = c.GetDouble(prefix + ".vibration.accel_m_s2");
+  p->vibration.gyro_rad_s = c.GetDouble(prefix + ".vibration.gyro_rad_s");
+  p->vibration.harmonics = c.GetDoubles(prefix + ".vibration.harmonics");
+  if (time_offset) p->time_offset_s = c.GetDouble(prefix + ".time_offset_s");
+  try {
+    systems::Imu check(*p);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    if (what.find("vibration.") != std::string::npos) Rethrow(c, prefix + ".vibration", e);
+    Rethrow(c, prefix, e);
+  }
+}
+
+}  // namespace
+
+void LoadSimulatedSensors(const study::Config& c, diagrams::SimulatedVehicleParams* vehicle) {
+  LoadImuErrors(c, "sensors.imu", false, &vehicle->imu);
+  LoadImuErrors(c, "sensors.lidar_imu", true, &vehicle->lidar_imu);
+  systems::LidarParams& lidar = vehicle->lidar;
+  lidar.extrinsic_error_rad = Fixed<3>(c, "sensors.lidar.extrinsic_error_rad");
+  lidar.extrinsic_error_m = Fixed<3>(c, "sensors.lidar.extrinsic_error_m");
+  lidar.self_returns.enabled = c.GetBool("sensors.lidar.self_returns");
+  lidar.self_returns.arm_radius_m = c.GetDouble("sensors.lidar.self_return_arm_radius_m");
+  lidar.self_returns.blade_fraction = c.GetDouble("sensors.lidar.self_return_blade_fraction");
+  try {
+    systems::ValidateLidarSelfReturnParams(lidar.self_returns);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    c.ThrowInvalid(what.find("arm_radius") != std::string::npos ? "sensors.lidar.self_return_arm_radius_m"
+                                                                 : "sensors.lidar.self_return_blade_fraction",
+                   what);
+  }
+  if (!(lidar.extrinsic_error_rad.norm() < 3.14159265358979323846)) {
+    c.ThrowInvalid("sensors.lidar.extrinsic_error_rad", "must be a rotation vector shorter than pi");
+  }
 }
 
 void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, double spin_rad_s,

@@ -20,7 +20,14 @@
 ///   sensors:
 ///     state: rate_hz, sigma_position_m, sigma_position_drift_m, position_drift_time_s,
 ///            sigma_velocity_m_s, sigma_attitude_rad, sigma_rate_rad_s, sigma_rate_bias_rad_s
+///     imu, lidar_imu: gyro_bias_rad_s [3], accel_bias_m_s2 [3], gyro_scale_error [3],
+///            gyro_g_sensitivity_rad_s_per_m_s2 [3], vibration: accel_m_s2, gyro_rad_s,
+///            harmonics [n]; lidar_imu also time_offset_s
+///     lidar: extrinsic_error_rad [3], extrinsic_error_m [3], self_returns,
+///            self_return_arm_radius_m, self_return_blade_fraction
 /// @endcode
+/// sensors.imu, sensors.lidar_imu and sensors.lidar are the simulated hardware's errors
+/// (all 0 / off by default): nothing in the flight stack is told them.
 /// controller.model and controller.model_error set what the flight stack believes about the
 /// vehicle (vehicle::VehicleModel): the plant's nominal model (spinner.*, through
 /// physics::MakeVehicleModel), its mass replaced by controller.model.mass_kg unless that is 0,
@@ -71,6 +78,10 @@ physics::Scene LoadLioScene(const study::Config& config);
 /// the state SetTrimmedSpinningHover gives the plant (the map's frame is the start's).
 void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, double spin_rad_s,
                       diagrams::SimulatedVehicleParams* vehicle, diagrams::FlightStackParams* stack);
+
+/// sensors.imu.*, sensors.lidar_imu.*, sensors.lidar.* into `vehicle`'s imu, lidar_imu and
+/// lidar (their other fields kept). @throws ConfigError naming the key.
+void LoadSimulatedSensors(const study::Config& config, diagrams::SimulatedVehicleParams* vehicle);
 
 /// sensors.state.*. @throws ConfigError naming the key.
 systems::StateSensorParams LoadStateSensorParams(const study::Config& config);

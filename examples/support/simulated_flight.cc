@@ -115,6 +115,9 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
   vp.vehicle = setup.flight.vehicle;
   vp.wind = setup.wind;
   vp.state = setup.flight.state;
+  vp.imu = setup.flight.imu;
+  vp.lidar_imu = setup.flight.lidar_imu;
+  vp.lidar = setup.flight.lidar;
   vp.seed = setup.seed;
   diagrams::FlightStackParams sp = setup.flight.stack;
   if (setup.scene != nullptr) {

@@ -109,6 +109,22 @@ void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
   a->Check("sensors.state.sigma_attitude_rad", NonNegative(3.2));
   a->Check("sensors.state.sigma_rate_rad_s", NonNegative(10.0));
   a->Check("sensors.state.sigma_rate_bias_rad_s", NonNegative(10.0));
+  // The simulated hardware's errors (flight_config.cc): each 0 / off by default.
+  for (const std::string imu : {"sensors.imu", "sensors.lidar_imu"}) {
+    a->Check(imu + ".gyro_bias_rad_s", Between(-0.5, 0.5), Exactly(3));
+    a->Check(imu + ".accel_bias_m_s2", Between(-2.0, 2.0), Exactly(3));
+    a->Check(imu + ".gyro_scale_error", Between(-0.1, 0.1), Exactly(3));
+    a->Check(imu + ".gyro_g_sensitivity_rad_s_per_m_s2", Between(-0.01, 0.01), Exactly(3));
+    a->Check(imu + ".vibration.accel_m_s2", NonNegative(50.0));
+    a->Check(imu + ".vibration.gyro_rad_s", NonNegative(5.0));
+    a->Check(imu + ".vibration.harmonics", Positive(20.0), study::Lengths(1, 10));
+  }
+  a->Check("sensors.lidar_imu.time_offset_s", Between(-0.01, 0.01));
+  a->Check("sensors.lidar.extrinsic_error_rad", Between(-0.2, 0.2), Exactly(3));
+  a->Check("sensors.lidar.extrinsic_error_m", Between(-0.1, 0.1), Exactly(3));
+  a->Check("sensors.lidar.self_returns");
+  a->Check("sensors.lidar.self_return_arm_radius_m", Positive(0.1));
+  a->Check("sensors.lidar.self_return_blade_fraction", Between(0.0, 1.0));
   a->Load({"controller", "sensors", "spinner"}, [&] {
     *stack = LoadFlightStackParams(a->config(), vehicle);
     *state = LoadStateSensorParams(a->config());
@@ -137,9 +153,21 @@ void VisitHoverController(study::Archive* archive, const std::string& prefix,
                   [c] { systems::ValidateHoverControllerParams(*c); });
 }
 
+FlightParams::FlightParams() = default;
+FlightParams::~FlightParams() = default;
+FlightParams::FlightParams(const FlightParams&) = default;
+FlightParams& FlightParams::operator=(const FlightParams&) = default;
+
 void FlightParams::Serialize(study::Archive* a) {
   VisitSpinner(a, &vehicle);
   VisitFlight(a, vehicle, &stack, &state);
+  a->Load({"sensors"}, [&] {
+    diagrams::SimulatedVehicleParams sensors;
+    LoadSimulatedSensors(a->config(), &sensors);
+    imu = sensors.imu;
+    lidar_imu = sensors.lidar_imu;
+    lidar = sensors.lidar;
+  });
 }
 
 void VisitTurbulence(study::Archive* a, const std::string& prefix, bool has_enabled,

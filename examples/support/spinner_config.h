@@ -23,6 +23,7 @@
 
 #include "spinner/diagrams/simulator/integrator_factory.h"
 #include "spinner/diagrams/spinner/flight_stack.h"
+#include "spinner/diagrams/spinner/simulated_vehicle.h"
 #include "spinner/physics/spinner_params.h"
 #include "spinner/physics/wind_field.h"
 #include "spinner/study/archive.h"
@@ -35,8 +36,8 @@ namespace spinner::examples {
 /// study's whole configuration.
 void VisitSpinner(study::Archive* archive, physics::SpinnerParams* vehicle);
 
-/// The keys of FlightConfigYaml(): controller.*, estimator, lio.*, lio_scene.*, sensors.state.*;
-/// then `*stack` (for `vehicle`) and `*state`.
+/// The keys of FlightConfigYaml(): controller.*, estimator, lio.*, lio_scene.*, sensors.*;
+/// then `*stack` (for `vehicle`) and `*state` (FlightParams::Serialize reads the rest of sensors.*).
 void VisitFlight(study::Archive* archive, const physics::SpinnerParams& vehicle,
                  diagrams::FlightStackParams* stack, systems::StateSensorParams* state);
 
@@ -46,12 +47,22 @@ void VisitFlight(study::Archive* archive, const physics::SpinnerParams& vehicle,
 void VisitHoverController(study::Archive* archive, const std::string& prefix,
                           systems::HoverControllerParams* controller);
 
-/// What every flying study reads: the vehicle, its flight stack and the state feed.
+/// What every flying study reads: the vehicle, its flight stack, the state feed and the
+/// simulated sensors' errors (sensors.imu, sensors.lidar_imu, sensors.lidar).
 struct FlightParams {
   physics::SpinnerParams vehicle;
   diagrams::FlightStackParams stack;
   systems::StateSensorParams state;
-  /// VisitSpinner and VisitFlight.
+  systems::ImuParams imu = diagrams::SimulatedVehicleParams::BodyImuParams();  ///< the FCU's
+  systems::ImuParams lidar_imu;  ///< the Mid-360's (its mount follows the LiDAR's)
+  systems::LidarParams lidar;
+  // Out of line: the struct is large, and inlining its members' construction into every study
+  // only costs compile time (and trips GCC's -Wmaybe-uninitialized on the Eigen members).
+  FlightParams();
+  ~FlightParams();
+  FlightParams(const FlightParams&);
+  FlightParams& operator=(const FlightParams&);
+  /// VisitSpinner and VisitFlight, then LoadSimulatedSensors (flight_config.h).
   void Serialize(study::Archive* archive);
   /// The stack flies on its own LIO (estimator: lio).
   bool lio() const { return stack.estimator == diagrams::FlightStackParams::Estimator::kLio; }

@@ -8,7 +8,9 @@
 ///   pose [7]          p_WB (m, W), q_WB (w,x,y,z) ->|     |--> gyro [3]  rad/s, I (measured w_WI)
 ///   velocity [6]      w_WB_W (rad/s), v_WB_W (m/s)->| Imu |--> accel [3] m/s^2, I (measured specific force)
 ///   acceleration [6]  alpha_WB_W (rad/s^2),       ->|     |--> imu [6]   [gyro; accel]
-///                     a_WB_W (m/s^2) of Bo          +-----+--> imu_stamped [7] [t_k; gyro; accel]
+///                     a_WB_W (m/s^2) of Bo          |     |--> imu_stamped [7] [t_k + time_offset_s; gyro; accel]
+///   rotor_speed [3]   rev/min (only with vibration)->|     |
+///                                                   +-----+
 /// @endcode
 /// The inputs have SimbodyPlant's layout (and PrescribedSpin's). I is the
 /// sensor's frame, mounted at X_BI (by default the Mid-360's IMU: 11.0,
@@ -22,18 +24,39 @@
 ///   r_W   = R_WB p_BI                                   (mount lever arm)
 ///   a_I   = a_Bo + alpha x r_W + w x (w x r_W)          (rigid-body acceleration of the mount)
 ///   truth = (R_WI^T w_W,  R_WI^T (a_I - g_W))           (rate and specific force in I)
+///   theta_i,k = theta_i,k-1 + 2 pi dt (rpm_i,k-1 + rpm_i,k) / 120,  theta_i,0 = phi_i
+///   v_B   = sum_i sum_h (cos(h theta_i,k), spin_i sin(h theta_i,k), 0)   (rotor vibration, B)
+///   truth += (A_g R_BI^T v_B,  A_a R_BI^T v_B)          (only with vibration)
+///   b_g   += G (.) f_I                                  (g-sensitivity, per axis, f_I the specific force)
 ///   b_k   = b_k-1 + K sqrt(dt) n_k,  b_-1 = 0           (bias random walk, per axis)
-///   y     = (1 + s) truth + b_on + b_k + N / sqrt(dt) w_k
+///   y     = (1 + s + s_c) truth + b_on + b_c + b_k + N / sqrt(dt) w_k
 ///   y     <- clamp(y, -saturation, saturation), then rounded to `resolution`
+///   stamp = t_k + time_offset_s
 /// @endcode
 /// n_k, w_k ~ N(0, 1) independent per axis and sample; the turn-on bias b_on ~
 /// N(0, turn_on_bias_sigma^2) and the scale error s ~ N(0, scale_error_sigma^2)
-/// are drawn once per axis from the seed. So a white-noise density N gives an
-/// Allan deviation N / sqrt(tau) (N at tau = 1 s), and K adds K sqrt(tau / 3).
+/// are drawn once per axis from the seed; b_c (`bias`) and s_c (`scale_error`) are
+/// deterministic, for sweeps that put them at a datasheet's bounds. So a white-noise density
+/// N gives an Allan deviation N / sqrt(tau) (N at tau = 1 s), and K adds K sqrt(tau / 3).
 /// Random numbers are counter-based (noise.h) on (seed, k): a seed is a
 /// stream per sensor, the same on every run and platform.
+///
+/// Vibration (ImuVibration): each rotor i (speed rpm_i from the `rotor_speed` input, angle
+/// theta_i integrated sample by sample, so a changing speed is followed) shakes the sensor,
+/// at each harmonic h of its rotation (1: imbalance; 3: blade pass of a 3-blade propeller),
+/// with a vector of amplitude A rotating in the rotor plane (x_B, y_B) at h theta_i, in the
+/// rotor's spin sense. phi_i is drawn from the seed. The model is sampled at t_k only, so a
+/// vibration above rate_hz / 2 aliases as it does in a real IMU without an anti-alias filter
+/// matched to the output rate: a rotor at f_r shows at |h f_r - round(h f_r / rate) rate|.
+/// The `rotor_speed` port exists only when an amplitude is > 0; a diagram that leaves it
+/// unconnected fails at its first event, naming the port.
+///
+/// time_offset_s is a clock error: the sample measured at t_k carries the stamp t_k + offset
+/// (imu_stamped only: gyro, accel and imu are the same values). A consumer that aligns this IMU
+/// with another sensor by stamps (the LIO with the LiDAR) is misaligned by the offset.
 
 #include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -50,6 +73,17 @@ struct ImuTriadNoise {
   double scale_error_sigma = 0.0;    ///< 1, 1 sigma per axis
   double saturation = 0.0;           ///< q; |y| <= saturation (must be > 0)
   double resolution = 0.0;           ///< q per LSB; 0: no quantization
+  Eigen::Vector3d bias = Eigen::Vector3d::Zero();         ///< b_c: q, a constant bias per axis
+  Eigen::Vector3d scale_error = Eigen::Vector3d::Zero();  ///< s_c: 1, a constant scale error per axis
+};
+
+/// Rotor vibration at the IMU (the file comment). Off while both amplitudes are 0.
+struct ImuVibration {
+  double accel_m_s2 = 0.0;   ///< A_a: per rotor and harmonic
+  double gyro_rad_s = 0.0;   ///< A_g: per rotor and harmonic
+  std::vector<double> harmonics{1.0, 3.0};  ///< multiples of each rotor's rotation frequency, > 0
+  Eigen::Vector3d spin{1.0, -1.0, -1.0};    ///< each rotor's spin sense about z_B (+1 or -1)
+  bool enabled() const { return accel_m_s2 > 0.0 || gyro_rad_s > 0.0; }
 };
 
 /// The Mid-360's IMU offset in its point-cloud frame S (m).
@@ -69,6 +103,10 @@ struct ImuParams {
                                                                  Eigen::Vector3d::UnitY()));
   Eigen::Vector3d p_BI_m = Eigen::Vector3d(0.0, 0.0, 0.08) + q_BI * Mid360ImuOffset();
   Eigen::Vector3d gravity_W = Eigen::Vector3d(0.0, 0.0, -9.81);
+  /// G: the gyro's bias per unit specific force on the same axis, rad/s per m/s^2.
+  Eigen::Vector3d gyro_g_sensitivity_rad_s_per_m_s2 = Eigen::Vector3d::Zero();
+  ImuVibration vibration;
+  double time_offset_s = 0.0;  ///< the stamps' error, s (|offset| <= 1 s)
   std::uint64_t seed = 1;
 };
 
@@ -77,8 +115,9 @@ void SetMid360ImuMount(const Eigen::Vector3d& p_BS_m, const Eigen::Quaterniond& 
 
 class Imu final : public LeafSystem {
  public:
-  /// Throws std::invalid_argument naming the parameter if one is negative,
-  /// not finite, or (rate, saturation) not positive.
+  /// Throws std::invalid_argument naming the parameter if one is negative (but the
+  /// constant biases, scale errors, g-sensitivities and the time offset, which may be),
+  /// not finite, or (rate, saturation, harmonics) not positive.
   explicit Imu(const ImuParams& params = {});
 
   const ImuParams& params() const { return params_; }
@@ -93,6 +132,11 @@ class Imu final : public LeafSystem {
   const InputPort& get_pose_input_port() const { return get_input_port(0); }
   const InputPort& get_velocity_input_port() const { return get_input_port(1); }
   const InputPort& get_acceleration_input_port() const { return get_input_port(2); }
+  /// Only with vibration (ImuVibration::enabled()); throws std::logic_error otherwise.
+  const InputPort& get_rotor_speed_input_port() const;
+  bool has_rotor_speed_input_port() const { return num_input_ports() > 3; }
+  /// The rotors' phase offsets phi_i this seed drew (rad).
+  const Eigen::Vector3d& rotor_phase() const { return rotor_phase_; }
   const OutputPort& get_gyro_output_port() const { return get_output_port(0); }
   const OutputPort& get_accel_output_port() const { return get_output_port(1); }
   const OutputPort& get_imu_output_port() const { return get_output_port(2); }
@@ -108,6 +152,7 @@ class Imu final : public LeafSystem {
   ImuParams params_;
   std::uint64_t key_white_ = 0, key_walk_ = 0;
   Eigen::Matrix<double, 6, 1> turn_on_bias_, scale_error_;
+  Eigen::Vector3d rotor_phase_ = Eigen::Vector3d::Zero();
 };
 
 }  // namespace spinner::systems

@@ -30,6 +30,7 @@ struct Lidar::Workspace {
   std::vector<float> intervals;                       // kIntervalStride floats per pose interval
   std::vector<Eigen::Isometry3d> poses;               // S + 1 body poses of the frame
   std::vector<int> counts;                            // returns per chunk (threads)
+  std::vector<int> self_counts;                       // self returns per chunk (threads)
   std::vector<std::shared_ptr<PointCloud>> frames;    // recycled frames
 };
 
@@ -119,6 +120,19 @@ Lidar::Lidar(const physics::Scene& scene, const LidarParams& params) : scene_(sc
   elevation_increment_ = internal::TurnIncrement(p.elevation_rate_hz / p.points_per_second);
   key_noise_ = StreamKey(p.seed, 0x4C494441520001ull);
   key_jitter_ = StreamKey(p.seed, 0x4C494441520003ull);
+  key_blades_ = StreamKey(p.seed, 0x4C494441520004ull);
+  if (!p.extrinsic_error_rad.allFinite() || !p.extrinsic_error_m.allFinite()) {
+    Invalid("extrinsic_error_rad/extrinsic_error_m", "must be finite");
+  }
+  if (!(p.extrinsic_error_rad.norm() < kPi)) {
+    Invalid("extrinsic_error_rad", "must be a rotation vector shorter than pi, got " + Num(p.extrinsic_error_rad.norm()));
+  }
+  ValidateLidarSelfReturnParams(p.self_returns);
+  Eigen::Vector3d p_true;
+  Eigen::Quaterniond q_true;
+  LidarTrueMount(p, &p_true, &q_true);
+  X_BS_true_.linear() = q_true.toRotationMatrix();
+  X_BS_true_.translation() = p_true;
   max_range_cap_m_ = p.range_max_m * std::pow(1.0 / p.reference_reflectivity, 0.25);
 
   const double e_min = p.elevation_min_deg * kPi / 180.0, e_max = p.elevation_max_deg * kPi / 180.0;
@@ -143,12 +157,22 @@ Lidar::Lidar(const physics::Scene& scene, const LidarParams& params) : scene_(sc
 
 Lidar::~Lidar() = default;
 
-Eigen::Isometry3d Lidar::X_BS() const {
+void LidarTrueMount(const LidarParams& p, Eigen::Vector3d* p_BS_m, Eigen::Quaterniond* q_BS) {
+  *p_BS_m = p.p_BS_m;
+  *q_BS = p.q_BS;
+  const double angle = p.extrinsic_error_rad.norm();
+  if (angle > 0.0) *q_BS = (p.q_BS * Eigen::Quaterniond(Eigen::AngleAxisd(angle, p.extrinsic_error_rad / angle))).normalized();
+  if (!p.extrinsic_error_m.isZero(0.0)) *p_BS_m = p.p_BS_m + p.q_BS * p.extrinsic_error_m;
+}
+
+Eigen::Isometry3d Lidar::X_BS_nominal() const {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = params_.q_BS.toRotationMatrix();
   X.translation() = params_.p_BS_m;
   return X;
 }
+
+Eigen::Isometry3d Lidar::X_BS() const { return X_BS_true_; }
 
 bool Lidar::InFieldOfView(const Eigen::Vector3d& d) const {
   const double el = std::atan2(d.z(), std::hypot(d.x(), d.y())) * 180.0 / kPi;
@@ -195,7 +219,8 @@ void PoseRange(int q0, int q1, float first_pulse, float interval_start, float r,
 
 }  // namespace
 
-int Lidar::CastChunk(std::int64_t frame, int begin, int m, const float* intervals, LidarPoint* out) const {
+int Lidar::CastChunk(std::int64_t frame, int begin, int m, const float* intervals, LidarPoint* out,
+                     int* self_returns) const {
   const LidarParams& p = params_;
   const double pulse_to_sample = p.pose_sample_rate_hz / p.points_per_second;
   const int S = samples_per_frame_;
@@ -242,6 +267,25 @@ int Lidar::CastChunk(std::int64_t frame, int begin, int m, const float* interval
   }
   // 3. The rays.
   scene_.CastRays(m, physics::RayBatch{ox, oy, oz, wx, wy, wz}, 0.0f, static_cast<float>(max_range_cap_m_), hits);
+  // 3b. The vehicle's own arms and rotors, in B from the true mount (the same for every pose).
+  const bool self = p.self_returns.enabled;
+  alignas(64) float self_range[kChunk];
+  if (self) {
+    const Eigen::Matrix3d R_BS = X_BS_true_.linear();
+    const Eigen::Vector3d o_B = X_BS_true_.translation();
+    const size_t hubs = p.self_returns.hubs_B_m.size();
+    double uniforms[8] = {};
+    for (int q = 0; q < m; ++q) {
+      const std::uint64_t n = n0 + static_cast<std::uint64_t>(q);
+      for (size_t i = 0; i < hubs && i < 8; ++i) {
+        uniforms[i] = UniformFromBits(RandomBits(key_blades_, 8 * n + static_cast<std::uint64_t>(i)));
+      }
+      const Eigen::Vector3d d_B = (R_BS * Eigen::Vector3d(sx[q], sy[q], sz[q])).normalized();
+      const double t = IntersectSelf(p.self_returns, o_B, d_B, uniforms);
+      self_range[q] = std::isfinite(t) ? static_cast<float>(t) : std::numeric_limits<float>::infinity();
+    }
+  }
+  const float self_rho = static_cast<float>(p.self_returns.reflectivity);
   // 4. Detection, dropouts, noise, the points.
   const float range_min = static_cast<float>(p.range_min_m);
   const float inv_ref2 = static_cast<float>(1.0 / (p.range_max_m * p.range_max_m));
@@ -252,14 +296,24 @@ int Lidar::CastChunk(std::int64_t frame, int begin, int m, const float* interval
   const float dt = static_cast<float>(1.0 / p.points_per_second);
   const float* reflect = reflectivity_.data();
   int count = 0;
+  int self_count = 0;
   for (int q = 0; q < m; ++q) {
     const physics::RayBatchHit& h = hits[q];
-    if (h.mesh < 0) continue;
-    const float r = h.t;
+    const bool self_hit = self && self_range[q] < (h.mesh >= 0 ? h.t : std::numeric_limits<float>::infinity());
+    float r, rho, nd, ng2;
+    if (self_hit) {  // normal incidence: at these ranges any surface is detected
+      r = self_range[q];
+      rho = self_rho;
+      nd = 1.0f;
+      ng2 = 1.0f;
+    } else {
+      if (h.mesh < 0) continue;
+      r = h.t;
+      rho = reflect[h.mesh];
+      nd = h.ng[0] * wx[q] + h.ng[1] * wy[q] + h.ng[2] * wz[q];
+      ng2 = h.ng[0] * h.ng[0] + h.ng[1] * h.ng[1] + h.ng[2] * h.ng[2];
+    }
     if (r < range_min) continue;
-    const float rho = reflect[h.mesh];
-    const float nd = h.ng[0] * wx[q] + h.ng[1] * wy[q] + h.ng[2] * wz[q];
-    const float ng2 = h.ng[0] * h.ng[0] + h.ng[1] * h.ng[1] + h.ng[2] * h.ng[2];
     const float x2 = r * r * inv_ref2;
     const float x4 = x2 * x2;
     // rho cos(theta) >= rho_ref (r / r_ref)^4, squared (both sides >= 0).
@@ -277,7 +331,9 @@ int Lidar::CastChunk(std::int64_t frame, int begin, int m, const float* interval
     point.reflectivity = static_cast<std::uint8_t>(std::min(255.0f, 150.0f * rho + 0.5f));
     point.line = lines[q];
     point.tag = 0;
+    if (self_hit) ++self_count;
   }
+  *self_returns += self_count;
   return count;
 }
 
@@ -291,8 +347,9 @@ struct FrameTask {
   int chunks;
   LidarPoint* points;  // chunk c writes its returns at points + c * kChunk
   int* counts;
+  int* self_counts;
   std::atomic<int> next{0};
-  int (Lidar::*cast)(std::int64_t, int, int, const float*, LidarPoint*) const;
+  int (Lidar::*cast)(std::int64_t, int, int, const float*, LidarPoint*, int*) const;
 };
 
 }  // namespace
@@ -327,19 +384,22 @@ void Lidar::CastFrameImpl(std::int64_t frame, const std::vector<Eigen::Isometry3
   std::vector<LidarPoint>& points = cloud->points;
   points.resize(static_cast<size_t>(pulses_per_frame_));
   const int chunks = (pulses_per_frame_ + kChunk - 1) / kChunk;
+  cloud->num_self_returns = 0;
   if (!pool_) {
-    int total = 0;
+    int total = 0, self_returns = 0;
     for (int c = 0; c < chunks; ++c) {
       const int begin = c * kChunk;
       total += CastChunk(frame, begin, std::min(kChunk, pulses_per_frame_ - begin), ws->intervals.data(),
-                         points.data() + total);
+                         points.data() + total, &self_returns);
     }
     points.resize(static_cast<size_t>(total));
+    cloud->num_self_returns = self_returns;
     return;
   }
   // Threads take chunks as they come (the cost of a ray varies across the
   // frame); each writes at its chunk's own place, compacted in order after.
   ws->counts.resize(static_cast<size_t>(chunks));
+  ws->self_counts.assign(static_cast<size_t>(chunks), 0);
   FrameTask task;
   task.lidar = this;
   task.frame = frame;
@@ -348,6 +408,7 @@ void Lidar::CastFrameImpl(std::int64_t frame, const std::vector<Eigen::Isometry3
   task.chunks = chunks;
   task.points = points.data();
   task.counts = ws->counts.data();
+  task.self_counts = ws->self_counts.data();
   task.cast = &Lidar::CastChunk;
   pool_->Run(
       [](void* arg, int) {
@@ -356,7 +417,7 @@ void Lidar::CastFrameImpl(std::int64_t frame, const std::vector<Eigen::Isometry3
              c = k.next.fetch_add(1, std::memory_order_relaxed)) {
           const int begin = c * kChunk;
           k.counts[c] = (k.lidar->*k.cast)(k.frame, begin, std::min(kChunk, k.pulses - begin), k.intervals,
-                                           k.points + begin);
+                                           k.points + begin, k.self_counts + c);
         }
       },
       &task);
@@ -367,6 +428,7 @@ void Lidar::CastFrameImpl(std::int64_t frame, const std::vector<Eigen::Isometry3
       std::memmove(points.data() + total, points.data() + static_cast<size_t>(c) * kChunk, n * sizeof(LidarPoint));
     }
     total += n;
+    cloud->num_self_returns += ws->self_counts[static_cast<size_t>(c)];
   }
   points.resize(total);
 }

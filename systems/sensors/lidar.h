@@ -11,7 +11,11 @@
 /// Frames: W world, B the body whose pose is the input, S the sensor (the
 /// Mid-360's point-cloud frame: z_S its rotation axis, x_S its forward).
 /// X_BS, the mount, is a parameter: by default the paper's 15 deg tilt, a
-/// rotation about y_B that points x_S 15 deg below the horizontal.
+/// rotation about y_B that points x_S 15 deg below the horizontal. The sensor is cast from
+/// its true mount X_BS() = X_BS_nominal (Exp(extrinsic_error_rad), extrinsic_error_m): the
+/// housing off its nominal place by a rotation and a translation expressed in S (0 by
+/// default). Whoever uses the points with the nominal mount (an estimator, which is not told
+/// the error) sees them displaced by the error.
 /// The output depends on state only (no direct feedthrough).
 ///
 /// ## Scan pattern (designed here; the Mid-360's own is proprietary)
@@ -72,6 +76,13 @@
 /// index n and the seed: the same seed gives the same points bit for bit, on
 /// any number of threads.
 ///
+/// ## Self returns
+/// With self_returns.enabled, every ray is also intersected with the vehicle's own arms and
+/// rotor discs (lidar_self_returns.h), in B from the true mount; a self hit nearer than the
+/// scene's replaces it (reflectivity self_returns.reflectivity, normal incidence), and one
+/// nearer than range_min_m blocks the ray (no return). Each frame counts its self returns
+/// (PointCloud::num_self_returns; the points carry no mark).
+///
 /// ## Cost
 /// Each frame is cast in chunks of 256 pulses: the directions and origins
 /// of a chunk (vectorized: the pattern, then Rodrigues' formula with
@@ -93,6 +104,7 @@
 
 #include "spinner/physics/scene.h"
 #include "spinner/systems/framework/leaf_system.h"
+#include "spinner/systems/sensors/lidar_self_returns.h"
 #include "spinner/systems/sensors/point_cloud.h"
 
 namespace spinner {
@@ -123,6 +135,11 @@ struct LidarParams {
   Eigen::Vector3d p_BS_m = Eigen::Vector3d(0.0, 0.0, 0.08);
   Eigen::Quaterniond q_BS = Eigen::Quaterniond(Eigen::AngleAxisd(15.0 * 3.14159265358979323846 / 180.0,
                                                                  Eigen::Vector3d::UnitY()));
+  /// The true mount's error against X_BS above: a rotation vector and a translation, both in S.
+  Eigen::Vector3d extrinsic_error_rad = Eigen::Vector3d::Zero();
+  Eigen::Vector3d extrinsic_error_m = Eigen::Vector3d::Zero();
+  // --- The vehicle's own arms and rotors (off by default) ---
+  LidarSelfReturnParams self_returns;
   // --- Execution ---
   int num_threads = 1;
   std::uint64_t seed = 1;
@@ -131,6 +148,10 @@ struct LidarParams {
 /// The mount rotation for a sensor tilted by `tilt_deg` about y_B (x_S below
 /// the horizontal for tilt_deg > 0).
 Eigen::Quaterniond LidarTiltRotation(double tilt_deg);
+
+/// The true mount of a Lidar with `params`: q_BS Exp(extrinsic_error_rad) and
+/// p_BS_m + q_BS extrinsic_error_m; exactly (p_BS_m, q_BS) when the errors are 0.
+void LidarTrueMount(const LidarParams& params, Eigen::Vector3d* p_BS_m, Eigen::Quaterniond* q_BS);
 
 class Lidar final : public LeafSystem {
  public:
@@ -142,7 +163,10 @@ class Lidar final : public LeafSystem {
 
   const LidarParams& params() const { return params_; }
   const physics::Scene& scene() const { return scene_; }
+  /// The true mount, the one the frames are cast from (the nominal one composed with the error).
   Eigen::Isometry3d X_BS() const;
+  /// The nominal mount (p_BS_m, q_BS): what an estimator is told.
+  Eigen::Isometry3d X_BS_nominal() const;
   int pulses_per_frame() const { return pulses_per_frame_; }
   double frame_period_s() const { return 1.0 / params_.frame_rate_hz; }
 
@@ -175,7 +199,9 @@ class Lidar final : public LeafSystem {
                      PointCloud* cloud) const;
   /// Casts pulses [begin, begin + m) of a frame (m <= 256); writes the returns
   /// to out[0..count) and returns count.
-  int CastChunk(std::int64_t frame_index, int begin, int m, const float* intervals, LidarPoint* out) const;
+  /// Adds the chunk's self returns to *self_returns.
+  int CastChunk(std::int64_t frame_index, int begin, int m, const float* intervals, LidarPoint* out,
+                int* self_returns) const;
   /// The pattern's unit directions in S of pulses n0 .. n0 + m - 1 (m <= 256) and their lines.
   void PatternChunk(std::uint64_t n0, int m, float* sx, float* sy, float* sz, std::uint8_t* lines) const;
 
@@ -185,7 +211,8 @@ class Lidar final : public LeafSystem {
   int samples_per_frame_ = 0;
   double max_range_cap_m_ = 0.0;
   std::uint64_t head_increment_ = 0, elevation_increment_ = 0;
-  std::uint64_t key_noise_ = 0, key_jitter_ = 0;
+  std::uint64_t key_noise_ = 0, key_jitter_ = 0, key_blades_ = 0;
+  Eigen::Isometry3d X_BS_true_ = Eigen::Isometry3d::Identity();
   std::vector<float> reflectivity_;  // per mesh
   double elevation_center_rad_ = 0.0, elevation_amplitude_rad_ = 0.0;
   std::unique_ptr<spinner::WorkerPool> pool_;

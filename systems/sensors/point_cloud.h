@@ -29,6 +29,9 @@ struct PointCloud {
   double frame_duration_s = 0.0;     ///< T
   std::int64_t num_emitted = 0;      ///< pulses fired in the frame (returns or not)
   std::vector<LidarPoint> points;    ///< the returns, in firing order
+  /// How many of `points` are returns from the vehicle itself (the simulation's truth, for
+  /// studies; a real sensor does not know, and an estimator must not read it).
+  std::int64_t num_self_returns = 0;
 
   int size() const { return static_cast<int>(points.size()); }
   bool empty() const { return points.empty(); }
