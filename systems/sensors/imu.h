@@ -49,7 +49,7 @@
 /// vibration above rate_hz / 2 aliases as it does in a real IMU without an anti-alias filter
 /// matched to the output rate: a rotor at f_r shows at |h f_r - round(h f_r / rate) rate|.
 /// The `rotor_speed` port exists only when an amplitude is > 0; a diagram that leaves it
-/// unconnected fails at its first event, naming the port.
+/// unconnected fails to build (DiagramBuilder::Build names the port).
 ///
 /// time_offset_s is a clock error: the sample measured at t_k carries the stamp t_k + offset
 /// (imu_stamped only: gyro, accel and imu are the same values). A consumer that aligns this IMU

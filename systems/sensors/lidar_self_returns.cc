@@ -7,6 +7,9 @@
 namespace spinner::systems {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double IntersectArmSide(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, const Eigen::Vector3d& o,
+                        const Eigen::Vector3d& d);
 }  // namespace
 
 void ValidateLidarSelfReturnParams(const LidarSelfReturnParams& p) {
@@ -31,8 +34,26 @@ void ValidateLidarSelfReturnParams(const LidarSelfReturnParams& p) {
   }
 }
 
+double IntersectSphere(const Eigen::Vector3d& c, double radius, const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  const Eigen::Vector3d w = o - c;
+  const double b = w.dot(d), q = w.squaredNorm() - radius * radius;
+  const double disc = b * b - q;
+  if (disc < 0.0) return kInf;
+  const double sq = std::sqrt(disc);
+  if (-b - sq > 0.0) return -b - sq;
+  if (-b + sq > 0.0) return -b + sq;
+  return kInf;
+}
+
 double IntersectArm(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, const Eigen::Vector3d& o,
                     const Eigen::Vector3d& d) {
+  const double ends = std::min(IntersectSphere(a, radius, o, d), IntersectSphere(b, radius, o, d));
+  return std::min(ends, IntersectArmSide(a, b, radius, o, d));
+}
+
+namespace {
+double IntersectArmSide(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, const Eigen::Vector3d& o,
+                        const Eigen::Vector3d& d) {
   const Eigen::Vector3d axis = b - a;
   const double length = axis.norm();
   if (!(length > 0.0)) return kInf;
@@ -41,7 +62,7 @@ double IntersectArm(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r
   // |w_perp + t d_perp|^2 = r^2, the components across the axis.
   const Eigen::Vector3d d_perp = d - d.dot(u) * u, w_perp = w - w.dot(u) * u;
   const double qa = d_perp.squaredNorm(), qb = 2.0 * w_perp.dot(d_perp), qc = w_perp.squaredNorm() - radius * radius;
-  if (qa <= 1e-300) return kInf;  // along the axis: the caps, which are not modelled
+  if (qa <= 1e-300) return kInf;  // along the axis: only the ends can be hit
   const double disc = qb * qb - 4.0 * qa * qc;
   if (disc < 0.0) return kInf;
   const double sq = std::sqrt(disc);
@@ -52,6 +73,7 @@ double IntersectArm(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r
   }
   return kInf;
 }
+}  // namespace
 
 double IntersectSelf(const LidarSelfReturnParams& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                      const double* blade_uniforms) {

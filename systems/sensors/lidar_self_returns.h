@@ -8,8 +8,8 @@
 /// only (and of the blades' positions, drawn per ray). The model, for each hub c_i = (x_i, y_i,
 /// z_i) in B:
 /// @code
-///   arm i:   a cylinder of radius r_a about the segment (0, 0, z_i) -> c_i (the CoM axis to
-///            the hub), without caps (the hub and the centre plate close its ends)
+///   arm i:   a capsule of radius r_a about the segment (0, 0, z_i) -> c_i (the CoM axis to
+///            the hub): a cylinder with a half sphere at each end
 ///   rotor i: the disc |p - c_i| <= R in the plane z = z_i; the blades cover the fraction f of
 ///            it (their solidity), so a ray that crosses the disc hits a blade if u_i < f,
 ///            u_i ~ U[0, 1) drawn per ray and rotor
@@ -42,7 +42,9 @@ void ValidateLidarSelfReturnParams(const LidarSelfReturnParams& params);
 double IntersectSelf(const LidarSelfReturnParams& params, const Eigen::Vector3d& o_B, const Eigen::Vector3d& d_B,
                      const double* blade_uniforms);
 
-/// The range to the arm cylinder about the segment a -> b (radius r), without caps, or +inf.
+/// The range to the capsule of `radius` about the segment a -> b, or +inf (o outside it).
+double IntersectSphere(const Eigen::Vector3d& centre, double radius, const Eigen::Vector3d& o,
+                       const Eigen::Vector3d& d);
 double IntersectArm(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius, const Eigen::Vector3d& o,
                     const Eigen::Vector3d& d);
 
