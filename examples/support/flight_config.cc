@@ -3,6 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "spinner/physics/scene_generators.h"
@@ -316,8 +317,15 @@ void LoadImuErrors(const study::Config& c, const std::string& prefix, bool time_
   try {
     systems::Imu check(*p);
   } catch (const std::invalid_argument& e) {
+    // The Imu's field names where they differ from the keys'; vibration.* and time_offset_s match.
     const std::string what = e.what();
-    if (what.find("vibration.") != std::string::npos) Rethrow(c, prefix + ".vibration", e);
+    for (const auto& [field, key] : {std::pair<const char*, const char*>{"gyro.bias", "gyro_bias_rad_s"},
+                                     {"accel.bias", "accel_bias_m_s2"},
+                                     {"gyro.scale_error", "gyro_scale_error"}}) {
+      if (what.find(std::string("parameter ") + field + " ") != std::string::npos) {
+        c.ThrowInvalid(prefix + "." + key, what.substr(what.find(field)));
+      }
+    }
     Rethrow(c, prefix, e);
   }
 }

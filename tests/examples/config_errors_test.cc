@@ -85,6 +85,17 @@ TEST(ConfigErrorsTest, EveryStudyRangeChecksItsKeys) {
                 "--set forest_wind.sigma_m_s=[1,2]");
 }
 
+TEST(ConfigErrorsTest, TheSimulatedSensorsErrorsAreRangeChecked) {
+  ExpectRefused("navigate", "--set sensors.lidar_imu.time_offset_s=0.05", "sensors.lidar_imu.time_offset_s",
+                "--set sensors.lidar_imu.time_offset_s=0.05");
+  ExpectRefused("navigate", "--set sensors.imu.vibration.harmonics=[0]", "sensors.imu.vibration.harmonics",
+                "--set sensors.imu.vibration.harmonics=[0]");
+  ExpectRefused("track", "--set sensors.lidar.extrinsic_error_m=[0.01,0]", "sensors.lidar.extrinsic_error_m",
+                "--set sensors.lidar.extrinsic_error_m=[0.01,0]");
+  ExpectRefused("track", "--set sensors.lidar.self_return_blade_fraction=2", "sensors.lidar.self_return_blade_fraction",
+                "--set sensors.lidar.self_return_blade_fraction=2");
+}
+
 TEST(ConfigErrorsTest, TheHardwareApplicationChecksItsAddressesBeforeItBinds) {
   ExpectRefused("fly", "--set fcu.address=localhost", "fcu.address", "--set fcu.address=localhost");
   ExpectRefused("fly", "--set livox.bind_address=300.1.1.1", "livox.bind_address", "--set livox.bind_address=300.1.1.1");

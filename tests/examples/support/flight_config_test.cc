@@ -125,5 +125,53 @@ TEST(FlightConfigTest, ModelKeysOutsideTheirRangesAreNamed) {
   }
 }
 
+TEST(FlightConfigTest, SensorErrorsAreOffByDefaultAndReachTheSimulatedSensors) {
+  study::Config c = Defaults();
+  diagrams::SimulatedVehicleParams v;
+  LoadSimulatedSensors(c, &v);
+  const diagrams::SimulatedVehicleParams defaults;
+  EXPECT_EQ(v.imu.gyro.bias, defaults.imu.gyro.bias);
+  EXPECT_FALSE(v.imu.vibration.enabled());
+  EXPECT_FALSE(v.lidar_imu.vibration.enabled());
+  EXPECT_EQ(v.lidar_imu.time_offset_s, 0.0);
+  EXPECT_EQ(v.imu.p_BI_m, defaults.imu.p_BI_m);  // the FCU's mount kept
+  EXPECT_FALSE(v.lidar.self_returns.enabled);
+  EXPECT_TRUE(v.lidar.extrinsic_error_rad.isZero(0.0));
+  c.Set("sensors.imu.gyro_bias_rad_s", "[0.0087, 0, 0]");
+  c.Set("sensors.lidar_imu.vibration.accel_m_s2", "3.0");
+  c.Set("sensors.lidar_imu.vibration.harmonics", "[1.0, 2.0, 3.0]");
+  c.Set("sensors.lidar_imu.time_offset_s", "0.005");
+  c.Set("sensors.lidar.extrinsic_error_m", "[0.01, 0, 0]");
+  c.Set("sensors.lidar.self_returns", "true");
+  c.Set("sensors.lidar.self_return_blade_fraction", "0.2");
+  LoadSimulatedSensors(c, &v);
+  EXPECT_EQ(v.imu.gyro.bias, Eigen::Vector3d(0.0087, 0, 0));
+  EXPECT_EQ(v.lidar_imu.vibration.accel_m_s2, 3.0);
+  EXPECT_EQ(v.lidar_imu.vibration.harmonics, (std::vector<double>{1.0, 2.0, 3.0}));
+  EXPECT_EQ(v.lidar_imu.time_offset_s, 0.005);
+  EXPECT_EQ(v.lidar.extrinsic_error_m, Eigen::Vector3d(0.01, 0, 0));
+  EXPECT_TRUE(v.lidar.self_returns.enabled);
+  EXPECT_EQ(v.lidar.self_returns.blade_fraction, 0.2);
+}
+
+TEST(FlightConfigTest, RejectedSensorErrorsNameTheirKeys) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"sensors.imu.gyro_bias_rad_s", "[0.01, 0.02]"},
+      {"sensors.imu.vibration.accel_m_s2", "-1"},
+      {"sensors.lidar_imu.vibration.harmonics", "[1.0, -3.0]"},
+      {"sensors.lidar.self_return_blade_fraction", "1.5"},
+      {"sensors.lidar.self_return_arm_radius_m", "0"},
+      {"sensors.lidar.extrinsic_error_rad", "[4.0, 0, 0]"},
+  };
+  for (const auto& [key, value] : bad) {
+    study::Config c = Defaults();
+    c.Set(key, value);
+    diagrams::SimulatedVehicleParams v;
+    const std::string e = MessageOf([&] { LoadSimulatedSensors(c, &v); });
+    EXPECT_NE(e.find("config key '" + key + "'"), std::string::npos) << key << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;  // one line
+  }
+}
+
 }  // namespace
 }  // namespace spinner::examples
