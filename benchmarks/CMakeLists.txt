@@ -28,3 +28,5 @@ spinner_executable(NAME bench_lio SOURCES bench_lio.cc
 spinner_executable(NAME bench_fcu_latency SOURCES bench_fcu_latency.cc
   DEPS spinner_realtime spinner_systems_hardware spinner_systems_primitives spinner_diagrams
        spinner_examples_support)
+# spinner-sweep's cost per case against a bare fork/exec/wait of the same process.
+spinner_executable(NAME bench_sweep SOURCES bench_sweep.cc DEPS spinner_sweep benchmark::benchmark)
