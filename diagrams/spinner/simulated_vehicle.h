@@ -22,6 +22,11 @@
 ///   [SpinnerPlant] --pose--> [Lidar in scene] --point_cloud-->
 ///                  --pose, velocity, acceleration--> [Imu: Mid-360's] --imu_stamped-->
 /// @endcode
+/// The sensors' errors in SimulatedVehicleParams reach only the sensors: an IMU with vibration
+/// (ImuVibration) gets the plant's rotor_rpm on its rotor_speed input; the Lidar and the
+/// Mid-360's IMU sit on the true mount (LidarTrueMount: the nominal one with lidar's
+/// extrinsic_error_*), while SetLioMounts gives the LIO the nominal one; self returns get the
+/// vehicle's hubs (rotor_xy_m at hub_height_m) and rotor radius.
 
 #include <cstdint>
 

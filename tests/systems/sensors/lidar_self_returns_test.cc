@@ -128,6 +128,16 @@ TEST(LidarSelfReturnsTest, TheFractionOfAFrameOnTheDefaultMountIsTheBeamsThatCro
     lidar.CastFrame(k, poses, &cloud);
     self += cloud.num_self_returns;
     emitted += cloud.num_emitted;
+    // The self returns are the points nearer than the box, and all nearer than the LIO's 0.4 m.
+    int near = 0;
+    for (const LidarPoint& q : cloud.points) {
+      const double r = Eigen::Vector3d(q.x, q.y, q.z).norm();
+      if (r < 1.0) {
+        ++near;
+        EXPECT_LT(r, 0.4);
+      }
+    }
+    EXPECT_EQ(near, cloud.num_self_returns);
     lidar.CalcBeamDirections(static_cast<std::int64_t>(k) * lidar.pulses_per_frame(), lidar.pulses_per_frame(), &dirs);
     for (const Eigen::Vector3f& d_S : dirs) {
       const Eigen::Vector3d o = X_BS.translation(), d = X_BS.linear() * d_S.cast<double>();
