@@ -98,6 +98,10 @@ sensors:
       accel_m_s2: 0.0
       gyro_rad_s: 0.0
       harmonics: [1.0, 3.0]              # x rotor frequency: 1 imbalance, 3 blade pass (3-blade 51477)
+      # The IMU's own low-pass before its 200 Hz output (2nd-order Butterworth; 0: none, every
+      # alias at full amplitude). Assumed: 100 Hz, as the ICM-4xxxx UI filter's default (2nd
+      # order, max(400 Hz, ODR) / 4) gives at a 200 Hz output rate.
+      filter_cutoff_hz: 100.0
   lidar_imu:                             # the Mid-360's built-in IMU (ICM-40609)
     # ICM-40609-D (TDK DS-000330 rev 1.2, features): gyro sensitivity error +/-0.5 %, offset TC
     # +/-10 mdeg/s/C; accel sensitivity error +/-0.5 %, offset TC +/-0.15 mg/C. Its ZRO and
@@ -111,6 +115,7 @@ sensors:
       accel_m_s2: 0.0
       gyro_rad_s: 0.0
       harmonics: [1.0, 3.0]
+      filter_cutoff_hz: 100.0
     time_offset_s: 0.0                   # its stamps are t + this: the LiDAR-IMU offset the LIO is not told
   lidar:                                 # the simulated Mid-360
     # The housing's true mount is the nominal one composed with this error (in S); its IMU
@@ -313,6 +318,7 @@ void LoadImuErrors(const study::Config& c, const std::string& prefix, bool time_
   p->vibration.accel_m_s2 = c.GetDouble(prefix + ".vibration.accel_m_s2");
   p->vibration.gyro_rad_s = c.GetDouble(prefix + ".vibration.gyro_rad_s");
   p->vibration.harmonics = c.GetDoubles(prefix + ".vibration.harmonics");
+  p->vibration.filter_cutoff_hz = c.GetDouble(prefix + ".vibration.filter_cutoff_hz");
   if (time_offset) p->time_offset_s = c.GetDouble(prefix + ".time_offset_s");
   try {
     systems::Imu check(*p);

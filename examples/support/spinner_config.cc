@@ -118,6 +118,7 @@ void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
     a->Check(imu + ".vibration.accel_m_s2", NonNegative(50.0));
     a->Check(imu + ".vibration.gyro_rad_s", NonNegative(5.0));
     a->Check(imu + ".vibration.harmonics", Positive(20.0), study::Lengths(1, 10));
+    a->Check(imu + ".vibration.filter_cutoff_hz", NonNegative(10000.0));
   }
   a->Check("sensors.lidar_imu.time_offset_s", Between(-0.01, 0.01));
   a->Check("sensors.lidar.extrinsic_error_rad", Between(-0.2, 0.2), Exactly(3));

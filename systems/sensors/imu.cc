@@ -58,6 +58,9 @@ void CheckVibration(const ImuVibration& v) {
     if (!(std::isfinite(h) && h > 0.0)) fail("harmonics must be positive and finite, got " + std::to_string(h));
   }
   if (v.enabled() && v.harmonics.empty()) fail("harmonics must not be empty when an amplitude is > 0");
+  if (!(std::isfinite(v.filter_cutoff_hz) && v.filter_cutoff_hz >= 0.0)) {
+    fail("filter_cutoff_hz must be >= 0 and finite, got " + std::to_string(v.filter_cutoff_hz));
+  }
   for (int i = 0; i < 3; ++i) {
     if (std::abs(v.spin[i]) != 1.0) fail("spin must be +1 or -1 per rotor, got " + std::to_string(v.spin[i]));
   }
@@ -68,6 +71,17 @@ void CheckVibration(const ImuVibration& v) {
 void SetMid360ImuMount(const Eigen::Vector3d& p_BS, const Eigen::Quaterniond& q_BS, ImuParams* params) {
   params->q_BI = q_BS.normalized();
   params->p_BI_m = p_BS + params->q_BI * Mid360ImuOffset();
+}
+
+void ButterworthResponse(double f_hz, double cutoff_hz, double* gain, double* phase) {
+  if (cutoff_hz <= 0.0) {
+    *gain = 1.0;
+    *phase = 0.0;
+    return;
+  }
+  const double r = f_hz / cutoff_hz;  // H(j w) = 1 / (1 - r^2 + j sqrt(2) r)
+  *gain = 1.0 / std::sqrt(1.0 + r * r * r * r);
+  *phase = -std::atan2(std::sqrt(2.0) * r, 1.0 - r * r);
 }
 
 Imu::Imu(const ImuParams& params) : params_(params) {
@@ -158,8 +172,10 @@ void Imu::Sample(const Context& context, DiscreteValues* next) const {
       out[kTheta + i] = theta;
       out[kRpm + i] = rpm[i];
       for (double h : v.harmonics) {
-        v_B.x() += std::cos(h * theta);
-        v_B.y() += v.spin[i] * std::sin(h * theta);
+        double gain = 1.0, phase = 0.0;
+        ButterworthResponse(h * std::abs(rpm[i]) / 60.0, v.filter_cutoff_hz, &gain, &phase);
+        v_B.x() += gain * std::cos(h * theta + phase);
+        v_B.y() += gain * v.spin[i] * std::sin(h * theta + phase);
       }
     }
     const Eigen::Vector3d v_I = p.q_BI.conjugate() * v_B;

@@ -46,8 +46,13 @@
 /// at each harmonic h of its rotation (1: imbalance; 3: blade pass of a 3-blade propeller),
 /// with a vector of amplitude A rotating in the rotor plane (x_B, y_B) at h theta_i, in the
 /// rotor's spin sense. phi_i is drawn from the seed. The model is sampled at t_k only, so a
-/// vibration above rate_hz / 2 aliases as it does in a real IMU without an anti-alias filter
-/// matched to the output rate: a rotor at f_r shows at |h f_r - round(h f_r / rate) rate|.
+/// vibration above rate_hz / 2 aliases: a rotor at f_r shows at |h f_r - round(h f_r / rate) rate|.
+/// A real IMU low-passes its internal samples before it decimates them to the output rate;
+/// with filter_cutoff_hz > 0 each rotor's harmonic at f = h rpm_i / 60 passes that filter, a
+/// 2nd-order Butterworth H(s) = w_c^2 / (s^2 + sqrt(2) w_c s + w_c^2), in steady state: its
+/// amplitude times |H(j 2 pi f)| and its phase shifted by arg H (the rotor speed changes slowly
+/// against the filter). filter_cutoff_hz = 0: no filter (the worst case, every alias at full
+/// amplitude).
 /// The `rotor_speed` port exists only when an amplitude is > 0; a diagram that leaves it
 /// unconnected fails to build (DiagramBuilder::Build names the port).
 ///
@@ -83,8 +88,13 @@ struct ImuVibration {
   double gyro_rad_s = 0.0;   ///< A_g: per rotor and harmonic
   std::vector<double> harmonics{1.0, 3.0};  ///< multiples of each rotor's rotation frequency, > 0
   Eigen::Vector3d spin{1.0, -1.0, -1.0};    ///< each rotor's spin sense about z_B (+1 or -1)
+  double filter_cutoff_hz = 0.0;            ///< the IMU's own low-pass (the file comment); 0: none
   bool enabled() const { return accel_m_s2 > 0.0 || gyro_rad_s > 0.0; }
 };
+
+/// The gain and phase (rad) of ImuVibration's 2nd-order Butterworth low-pass at `f_hz` for a
+/// cutoff `cutoff_hz` (gain 1, phase 0 for cutoff 0: no filter).
+void ButterworthResponse(double f_hz, double cutoff_hz, double* gain, double* phase);
 
 /// The Mid-360's IMU offset in its point-cloud frame S (m).
 inline Eigen::Vector3d Mid360ImuOffset() { return Eigen::Vector3d(0.011, 0.02329, -0.04412); }

@@ -151,6 +151,35 @@ TEST(ImuErrorsTest, VibrationIsTheRotorsRotatingVectorSampledAtTheImuRate) {
   EXPECT_LT(amplitude(40.0, 4), 1e-6);  // and nothing elsewhere
 }
 
+// With the IMU's low-pass, each alias keeps the Butterworth gain of its true frequency:
+// |H| = 1 / sqrt(1 + (f / f_c)^4), in closed form.
+TEST(ImuErrorsTest, TheAntiAliasFilterScalesEachHarmonicByItsGain) {
+  ImuParams p = Exact();
+  p.vibration.accel_m_s2 = 3.0;
+  p.vibration.harmonics = {1.0, 3.0};
+  p.vibration.filter_cutoff_hz = 100.0;
+  const Eigen::Vector3d rpm(16300.0, 0.0, 0.0);
+  const double fs = p.rate_hz, f = rpm[0] / 60.0;
+  const auto y = RunStamped(p, PrescribedSpinParams{}, 6.0, rpm);
+  const int n = static_cast<int>(y.size());
+  auto amplitude = [&](double freq, int axis) {
+    std::complex<double> sum = 0.0;
+    for (int k = 0; k < n; ++k) sum += y[static_cast<size_t>(k)][axis] * std::polar(1.0, -2 * kPi * freq * k / fs);
+    return 2.0 * std::abs(sum) / n;
+  };
+  for (double h : {1.0, 3.0}) {
+    const double alias = std::abs(h * f - std::round(h * f / fs) * fs);
+    const double r = h * f / 100.0, gain = 1.0 / std::sqrt(1.0 + r * r * r * r);
+    EXPECT_NEAR(amplitude(alias, 4), 3.0 * gain, 1e-6) << h;  // 0.394 at 1x, 0.0452 at 3x
+  }
+  double gain = 0, phase = 0;
+  ButterworthResponse(100.0, 100.0, &gain, &phase);  // at the cutoff: -3 dB, -90 deg
+  EXPECT_NEAR(gain, 1.0 / std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(phase, -kPi / 2, 1e-15);
+  ButterworthResponse(1e-3, 100.0, &gain, &phase);
+  EXPECT_NEAR(gain, 1.0, 1e-12);
+}
+
 /// Rotor 0's speed rpm0 + slope t (rev/min), rotors 1 and 2 stopped.
 class RampRpm final : public LeafSystem {
  public:
