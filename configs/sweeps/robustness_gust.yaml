@@ -21,7 +21,8 @@ seeds: {from: 1, per_draw: true}
 figures:
   max_deviation_m: max_deviation_m
   mean_deviation_m: mean_deviation_m
-  recovery_time_s: recovery_time_s
+  recovery_time_s: recovery_time_s      # the run's length (20 s) when not recovered
+  late_mean_m: gust.late_mean_deviation_m  # mean deviation over the gust's last 5 s
   recovered: {path: recovered, worst: min}
   nmpc_failures: nmpc_failures
   nmpc_over_period: nmpc_over_period
