@@ -76,10 +76,29 @@ std::vector<std::vector<std::string>> Figures(const fs::path& file) {
 std::vector<std::string> Column(const fs::path& file, const std::string& name) {
   const auto rows = ReadCsv(file);
   std::vector<std::string> values;
+  if (rows.empty()) return values;
   std::size_t at = 0;
   while (at < rows[0].size() && rows[0][at] != name) ++at;
   for (std::size_t r = 1; r < rows.size(); ++r) values.push_back(at < rows[r].size() ? rows[r][at] : "");
   return values;
+}
+
+// Runs the sweep `file` under two MPI ranks into dir/mpi and with -j 2 into dir/local, and
+// expects the same table of `rows` rows (header included) but for wall_s, rank and host, and the
+// dir and command columns (the last two), which name the folders.
+void ExpectSameTableUnderMpiAndLocally(const fs::path& file, const fs::path& dir, std::size_t rows) {
+  const fs::path mpi = dir / "mpi", local = dir / "local";
+  ASSERT_EQ(RunCommand(Mpirun(2) + kSweep + " " + file.string() + " --quiet --out " + mpi.string(), dir / "mpi.log"), 0)
+      << ReadFile(dir / "mpi.log");
+  ASSERT_EQ(RunCommand(kSweep + " " + file.string() + " -j 2 --quiet --out " + local.string(), dir / "local.log"), 0)
+      << ReadFile(dir / "local.log");
+  const auto a = Figures(mpi / "sweep.csv"), b = Figures(local / "sweep.csv");
+  ASSERT_EQ(a.size(), rows);
+  ASSERT_EQ(b.size(), rows);
+  for (std::size_t r = 0; r < a.size(); ++r) {
+    ASSERT_EQ(a[r].size(), b[r].size());
+    for (std::size_t c = 0; c + 2 < a[r].size(); ++c) EXPECT_EQ(a[r][c], b[r][c]) << "row " << r << " column " << a[0][c];
+  }
 }
 
 TEST(SpinnerSweepTest, BadCommandLinesAreOneLineErrors) {
@@ -157,19 +176,9 @@ TEST(SpinnerSweepTest, MpiRanksAndLocalJobsGiveTheSameTable) {
   const fs::path file = dir.Write("s.yaml", FakeSweep("grid: {x: [0.5, 3]}\ndraws:\n  count: 4\n  keys:\n"
                                                       "    v: {ball: 2, size: 3}\nseeds: [1, 2]\nset: {sleep_ms: 50}\n"
                                                       "figures: {y: y, norm_v: norm_v, flag: flag}\n"));
-  const fs::path mpi = dir.path() / "mpi", local = dir.path() / "local";
-  ASSERT_EQ(RunCommand(Mpirun(2) + kSweep + " " + file.string() + " --quiet --out " + mpi.string(), dir.path() / "mpi.log"), 0)
-      << ReadFile(dir.path() / "mpi.log");
-  ASSERT_EQ(RunCommand(kSweep + " " + file.string() + " -j 2 --quiet --out " + local.string(), dir.path() / "local.log"), 0)
-      << ReadFile(dir.path() / "local.log");
-  const auto a = Figures(mpi / "sweep.csv"), b = Figures(local / "sweep.csv");
-  ASSERT_EQ(a.size(), 17u);
-  // The dir and command columns name the folders; everything else matches bit for bit.
-  for (std::size_t r = 0; r < a.size(); ++r) {
-    ASSERT_EQ(a[r].size(), b[r].size());
-    for (std::size_t c = 0; c + 2 < a[r].size(); ++c) EXPECT_EQ(a[r][c], b[r][c]) << "row " << r << " column " << a[0][c];
-  }
-  const auto ranks = Column(mpi / "sweep.csv", "rank");
+  ExpectSameTableUnderMpiAndLocally(file, dir.path(), 17);
+  if (HasFatalFailure()) return;
+  const auto ranks = Column(dir.path() / "mpi" / "sweep.csv", "rank");
   EXPECT_NE(std::count(ranks.begin(), ranks.end(), "0"), 0);
   EXPECT_NE(std::count(ranks.begin(), ranks.end(), "1"), 0);
 }
@@ -179,20 +188,12 @@ TEST(SpinnerSweepTest, MpiRanksAndLocalJobsGiveTheSameTable) {
 TEST(SpinnerSweepTest, TheCiSweepGivesTheSameTableUnderMpiAndLocally) {
   TempDir dir;
   const fs::path file = fs::path(std::getenv("SPINNER_SOURCE_DIR")) / "configs/sweeps/ci.yaml";
-  const fs::path mpi = dir.path() / "mpi", local = dir.path() / "local";
-  ASSERT_EQ(RunCommand(Mpirun(2) + kSweep + " " + file.string() + " --quiet --out " + mpi.string(), dir.path() / "mpi.log"), 0)
-      << ReadFile(dir.path() / "mpi.log");
-  ASSERT_EQ(RunCommand(kSweep + " " + file.string() + " -j 2 --quiet --out " + local.string(), dir.path() / "local.log"), 0)
-      << ReadFile(dir.path() / "local.log");
-  const auto a = Figures(mpi / "sweep.csv"), b = Figures(local / "sweep.csv");
-  ASSERT_EQ(a.size(), 5u);
-  std::vector<std::string> figures;
-  for (std::size_t c = 0; c + 2 < a[0].size(); ++c) {
-    for (std::size_t r = 0; r < a.size(); ++r) EXPECT_EQ(a[r][c], b[r][c]) << "row " << r << " column " << a[0][c];
-  }
-  // The figures are physical: every case tracked (RMS under 0.10 m) with no NMPC fallback.
-  for (const std::string& v : Column(local / "sweep.csv", "rms_m")) EXPECT_LT(std::stod(v), 0.10);
-  for (const std::string& v : Column(local / "sweep.csv", "nmpc_failures")) EXPECT_EQ(v, "0");
+  ExpectSameTableUnderMpiAndLocally(file, dir.path(), 5);
+  if (HasFatalFailure()) return;
+  // The figures are physical, a CI guard: every case tracks with no NMPC fallback. Measured RMS
+  // 0.0283, 0.0255, 0.0308, 0.0270 m; the bound is about twice the largest.
+  for (const std::string& v : Column(dir.path() / "local" / "sweep.csv", "rms_m")) EXPECT_LT(std::stod(v), 0.06);
+  for (const std::string& v : Column(dir.path() / "local" / "sweep.csv", "nmpc_failures")) EXPECT_EQ(v, "0");
 }
 
 }  // namespace
