@@ -178,12 +178,22 @@ int Main(int argc, char** argv) {
     return 0;
   }
 
-  fs::create_directories(out);
-  fs::copy_file(options.sweep_file, out / "sweep.yaml", fs::copy_options::overwrite_existing);
   std::optional<MpiWorkerLink> workers;
   if (mpi && mpi->size() > 1) workers.emplace(mpi->size());
-  const study::sweep::SweepRunStats stats = runner.Coordinate(workers ? &*workers : nullptr);
-  const auto totals = study::sweep::WriteSweepTables(spec, runner.cases(), out, executable, &stats);
+  study::sweep::SweepRunStats stats;
+  study::sweep::SweepTotals totals;
+  try {
+    fs::create_directories(out);
+    fs::copy_file(options.sweep_file, out / "sweep.yaml", fs::copy_options::overwrite_existing);
+    stats = runner.Coordinate(workers ? &*workers : nullptr);
+    totals = study::sweep::WriteSweepTables(spec, runner.cases(), out, executable, &stats);
+  } catch (const std::exception& e) {
+    if (!workers) throw;
+    // Workers may still wait for a case: end the whole job, after saying why.
+    std::fprintf(stderr, "spinner-sweep: error: %s\n", e.what());
+    std::fflush(stderr);
+    mpi->Abort(2);
+  }
   if (!options.quiet) {
     std::fprintf(stderr, "spinner-sweep: %d cases (%d run now, %d already finished): %d ok, %d failed, %d not run; %s\n",
                  totals.cases, stats.ran, stats.skipped, totals.ok, totals.failed, totals.not_run,
