@@ -38,3 +38,5 @@ figures:
   min_clearance_m: {path: min_clearance_m, worst: min}
   lio_p99_ms: lio_ms.p99
   nmpc_failures: nmpc_failures
+  complete: {path: mission_complete, worst: min}
+  lio_frames_skipped: lio_frames_skipped
