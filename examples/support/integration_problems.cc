@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <random>
 #include <stdexcept>
 #include <utility>
 
@@ -16,6 +15,7 @@
 #include "spinner/physics/mass_spring_damper.h"
 #include "spinner/physics/simbody_plant.h"
 #include "spinner/physics/spinner_plant.h"
+#include "spinner/systems/sensors/noise.h"
 
 namespace spinner::examples {
 
@@ -225,11 +225,12 @@ class SpinnerHoverProblem final : public IntegrationProblem {
   // x0_ offset as SpinnerHoverParams::initial_perturbation says: the airframe's pose and
   // velocity only (SetPose, SetVelocity), the rotors and the controller as they are.
   void Perturb(const HoverPerturbation& d, std::uint64_t seed) {
-    std::mt19937_64 gen(seed);
-    std::normal_distribution<double> normal(0.0, 1.0);
+    // Counter-based draws (noise.h): the same numbers on every platform and standard library.
+    const std::uint64_t key = systems::StreamKey(seed, 0x484f564552ull);  // "HOVER"
+    std::uint64_t counter = 0;
     const auto draw = [&](double sigma) {
       Eigen::Vector3d n;
-      for (int i = 0; i < 3; ++i) n[i] = normal(gen);
+      for (int i = 0; i < 3; ++i) n[i] = systems::GaussianFromBits(systems::RandomBits(key, counter++));
       return Eigen::Vector3d(sigma * n);
     };
     const Eigen::Vector3d dp = draw(d.position_m), dv = draw(d.velocity_m_s);

@@ -67,8 +67,8 @@ std::unique_ptr<IntegrationProblem> MakeRigidBodyProblem(const RigidBodyParams& 
 /// initial state, after the trim and the settling run, is then offset by independent normal
 /// draws of standard deviation position_m (each axis of p_W), velocity_m_s (each of v_W),
 /// attitude_rad (each component of a body-frame rotation vector: q_WB <- q_WB exp(dtheta)) and
-/// rate_rad_s (each of w_B), from a std::mt19937_64 seeded with `seed` -- twelve draws in that
-/// order whatever the sigmas, so one seed gives the same directions at every size. Rotor
+/// rate_rad_s (each of w_B), counter-based normal draws on `seed` (systems/sensors/noise.h: the
+/// same on every platform) -- twelve draws in that order whatever the sigmas, so one seed gives the same directions at every size. Rotor
 /// angles and speeds and the altitude integral are left at the trim. The reference and every
 /// method start from that same perturbed state (CreateInitialContext).
 struct HoverPerturbation {

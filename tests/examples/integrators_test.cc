@@ -348,7 +348,7 @@ TEST(IntegratorsStudyTest, SpinnerHoverInitialPerturbationFollowsTheSeed) {
   for (const Json* p : {&a, &c}) {
     const Json& x0 = p->at("reference").at("initial_state");
     // Perturbed: off the trim (1 m, level, at rest, w_B = (0, 0, 9.25)) by about the sigmas
-    // (seed 3: altitude 0.912 m, offset 0.069 m, speed 0.24 m/s, tilt 0.083 rad, roll-pitch
+    // (seed 3: altitude 0.944 m, offset 0.094 m, speed 0.29 m/s, tilt 0.116 rad, roll-pitch
     // rate 0.11 rad/s), within 5 sigma.
     EXPECT_GT(std::abs(x0.at("altitude_m").get<double>() - 1.0) + x0.at("horizontal_offset_m").get<double>(), 1e-3);
     EXPECT_GT(x0.at("speed_m_s").get<double>(), 1e-3);
@@ -357,8 +357,8 @@ TEST(IntegratorsStudyTest, SpinnerHoverInitialPerturbationFollowsTheSeed) {
     EXPECT_LT(x0.at("horizontal_offset_m").get<double>(), 5 * 0.05 * std::sqrt(2.0));
     EXPECT_LT(x0.at("tilt_rad").get<double>(), 5 * 0.05 * std::sqrt(2.0));
     // The reference starts from the same perturbed state: a tight run agrees with it to about
-    // its tolerance, not to the perturbation's 0.05 (measured 7.1e-10 and 8.9e-10 at 1e-8 on
-    // seeds 3 and 4, check errors 3.7e-14 and 1.3e-14; bounds about 2x).
+    // its tolerance, not to the perturbation's 0.05 (measured 4.0e-10 and 1.05e-9 at 1e-8 on
+    // seeds 3 and 4, check errors 1.4e-14 and 9.4e-15; bounds about 2x).
     EXPECT_LT(p->at("arkode-verner").at(0).at("error").get<double>(), 2e-9);
     EXPECT_LT(p->at("reference").at("check_error").get<double>(), 1e-13);
   }
