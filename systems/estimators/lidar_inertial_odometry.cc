@@ -25,6 +25,7 @@ struct LidarInertialOdometry::Workspace {
   Workspace(const Workspace& other) : Workspace(other.filter->params()) {}
   Workspace& operator=(const Workspace&) { return *this; }
   std::unique_ptr<LioFilter> filter;
+  RegisteredFrameHandle registered;  // the last processed frame in W, made on first read
 };
 
 LidarInertialOdometry::LidarInertialOdometry(const LidarInertialOdometryParams& params) : params_(params) {
@@ -53,6 +54,8 @@ LidarInertialOdometry::LidarInertialOdometry(const LidarInertialOdometryParams& 
   DeclareVectorOutputPort("state", BodyState::kSize, &LidarInertialOdometry::CalcState, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("health", kHealthSize, &LidarInertialOdometry::CalcHealth, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("biases", 6, &LidarInertialOdometry::CalcBiases, OutputDependence::kStateOnly);
+  DeclareAbstractOutputPort("registered_frame", &LidarInertialOdometry::CalcRegisteredFrame, RegisteredFrameHandle(),
+                            OutputDependence::kStateOnly);
   Eigen::VectorXd x0 = Eigen::VectorXd::Zero(kSize);
   if (p.initial_state.size() == BodyState::kSize) {
     x0.segment<BodyState::kSize>(kState) = p.initial_state;
@@ -132,6 +135,30 @@ void LidarInertialOdometry::Update(const Context& context, DiscreteValues* next)
 
 void LidarInertialOdometry::CalcState(const Context& context, Eigen::VectorXd* y) const {
   *y = context.get_discrete_state(0).segment<BodyState::kSize>(kState);
+}
+
+void LidarInertialOdometry::CalcRegisteredFrame(const Context& context, RegisteredFrameHandle* frame) const {
+  Workspace& ws = context.get_mutable_scratch<Workspace>(workspace_);
+  const LioFilter& f = *ws.filter;
+  const std::int64_t index = f.last_mapped_frame_index();
+  if (index < 0) {
+    frame->reset();
+    return;
+  }
+  if (!ws.registered || ws.registered->frame_index != index) {
+    auto r = std::make_shared<RegisteredFrame>();
+    r->frame_index = index;
+    r->time_s = f.last_mapped_time_s();
+    const Eigen::Isometry3d& X_WL = f.last_X_WL();
+    r->sensor_origin_W = X_WL.translation();
+    const Eigen::Matrix3f R = X_WL.linear().cast<float>();
+    const Eigen::Vector3f t = X_WL.translation().cast<float>();
+    const PointCloud& cloud = f.last_deskewed();
+    r->points_W.reserve(cloud.points.size());
+    for (const LidarPoint& p : cloud.points) r->points_W.push_back(R * Eigen::Vector3f(p.x, p.y, p.z) + t);
+    ws.registered = std::move(r);
+  }
+  *frame = ws.registered;
 }
 
 void LidarInertialOdometry::CalcHealth(const Context& context, Eigen::VectorXd* y) const {

@@ -8,7 +8,8 @@
 ///   imu_stamped [7] ------>|                        |    (the body B's estimate at the IMU rate)
 ///   (t, gyro, accel in I)  | LidarInertialOdometry  |--> health [14]  (kHealth* below)
 ///   point_cloud ---------->|                        |--> biases [6]   b_g (rad/s), b_a (m/s^2), in I
-///   (PointCloud, in L)     +------------------------+
+///   (PointCloud, in L)     |                        |--> registered_frame  RegisteredFrameHandle
+///                          +------------------------+    (the last frame, de-skewed, in W)
 /// @endcode
 /// A periodic discrete update at update_rate_hz (at least the IMU's rate) reads imu_stamped;
 /// a sample newer than the last one is added to the filter (propagation). When the input
@@ -27,6 +28,12 @@
 /// the state output holds `initial_state` (or the rest position, level) and health's
 /// initialized flag is 0.
 ///
+/// registered_frame (registered_frame.h) is the last processed frame's returns, all of them,
+/// de-skewed to its update time and placed in W by the estimate the filter mapped it with, with
+/// the LiDAR's origin then; null before the first frame. It is made once per frame, when the
+/// port is first evaluated after it (a diagram that does not read it pays nothing), and shared:
+/// reading it copies nothing.
+///
 /// The filter (its map of up to ~100k points) lives in a per-context workspace, not in the
 /// context's state: copying it at every IMU step would cost more than the filter. `filter()`
 /// gives it (for the map as PLY, and tests).
@@ -37,6 +44,7 @@
 #include <Eigen/Geometry>
 
 #include "spinner/systems/estimators/lio_filter.h"
+#include "spinner/systems/estimators/registered_frame.h"
 #include "spinner/systems/framework/leaf_system.h"
 
 namespace spinner::systems::estimators {
@@ -86,6 +94,7 @@ class LidarInertialOdometry final : public LeafSystem {
   const OutputPort& get_state_output_port() const { return get_output_port(0); }
   const OutputPort& get_health_output_port() const { return get_output_port(1); }
   const OutputPort& get_biases_output_port() const { return get_output_port(2); }
+  const OutputPort& get_registered_frame_output_port() const { return get_output_port(3); }
 
   /// The filter of `context` (this system's context).
   const LioFilter& filter(const Context& context) const;
@@ -98,6 +107,7 @@ class LidarInertialOdometry final : public LeafSystem {
  private:
   void Update(const Context& context, DiscreteValues* next) const;
   void CalcState(const Context& context, Eigen::VectorXd* y) const;
+  void CalcRegisteredFrame(const Context& context, RegisteredFrameHandle* frame) const;
   void CalcHealth(const Context& context, Eigen::VectorXd* y) const;
   void CalcBiases(const Context& context, Eigen::VectorXd* y) const;
 

@@ -236,6 +236,9 @@ const LioFrameStats& LioFilter::ProcessFrame(const PointCloud& frame) {
   // Map the frame at the (updated) pose.
   const Eigen::Isometry3d X_WI = Eigen::Translation3d(x.p_W) * x.q_WI;
   const Eigen::Isometry3d X_WL = X_WI * params_.X_IL;
+  last_X_WL_ = X_WL;
+  last_mapped_index_ = frame.frame_index;
+  last_mapped_time_s_ = t_u;
   points_W_.clear();
   for (const Eigen::Vector3f& p_L : points_L_) points_W_.push_back((X_WL * p_L.cast<double>()).cast<float>());
   map_.Insert(points_W_.data(), static_cast<int>(points_W_.size()));

@@ -151,6 +151,13 @@ class LioFilter {
   const ImuSample& last_sample() const { return last_; }
   const VoxelMap& map() const { return map_; }
   const LioFrameStats& last_frame() const { return stats_; }
+  /// The last frame mapped (a skipped frame is not), de-skewed to its update time t_u, in L
+  /// (all its returns); the pose X_WL it was mapped at; its frame index (-1 before the first)
+  /// and t_u.
+  const PointCloud& last_deskewed() const { return deskewed_; }
+  const Eigen::Isometry3d& last_X_WL() const { return last_X_WL_; }
+  std::int64_t last_mapped_frame_index() const { return last_mapped_index_; }
+  double last_mapped_time_s() const { return last_mapped_time_s_; }
   std::int64_t frames_processed() const { return frames_processed_; }
   std::int64_t frames_skipped() const { return frames_skipped_; }
 
@@ -173,6 +180,9 @@ class LioFilter {
   bool has_last_ = false;
   std::vector<ImuSample> rest_;
   PointCloud deskewed_;
+  Eigen::Isometry3d last_X_WL_ = Eigen::Isometry3d::Identity();
+  std::int64_t last_mapped_index_ = -1;
+  double last_mapped_time_s_ = 0.0;
   std::vector<Eigen::Vector3f> points_L_;
   std::vector<Eigen::Vector3f> points_W_;
   std::vector<MapNeighbor> neighbors_;

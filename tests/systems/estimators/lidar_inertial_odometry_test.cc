@@ -154,6 +154,62 @@ TEST(LidarInertialOdometryTest, TracksASpinningTranslatingBodyInARoomToCentimetr
   EXPECT_GT(run.filter().map().size(), 10000u);
 }
 
+// Distance from p to the nearest face of the axis-aligned box [lo, hi] (inside or outside).
+double DistanceToBoxSurface(const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const Eigen::Vector3d outside = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
+  if (outside.squaredNorm() > 0.0) return outside.norm();
+  return std::min((p - lo).minCoeff(), (hi - p).minCoeff());
+}
+
+// The registered frame: every return of the last processed frame, de-skewed and placed in W by
+// the estimate, lies on the room's geometry (to the range noise and the estimate's error), from
+// the LiDAR's true origin at the frame's update time; it is made once per frame and shared.
+TEST(LidarInertialOdometryTest, TheRegisteredFrameLiesOnTheSceneFromTheSensorsOrigin) {
+  PrescribedSpinParams bp;
+  bp.p0_m = Eigen::Vector3d(2.0, 2.0, 1.2);
+  bp.v0_m_s = Eigen::Vector3d(0.5, 0.3, 0.05);
+  bp.yaw_rate_rad_s = 9.3;
+  bp.yaw0_rad = 0.4;
+  const LioRun run(bp, /*known_start=*/true, 3.0);
+  const Context& c = run.diagram->GetSubsystemContext(*run.lio, run.sim->get_context());
+  const auto& handle = run.lio->get_registered_frame_output_port().Eval<RegisteredFrameHandle>(c);
+  ASSERT_TRUE(handle);
+  const RegisteredFrame& f = *handle;
+  EXPECT_EQ(f.frame_index, run.filter().last_mapped_frame_index());
+  EXPECT_GE(f.frame_index, 27);
+  EXPECT_EQ(f.points_W.size(), run.filter().last_deskewed().points.size());
+  EXPECT_GT(f.points_W.size(), 15000u);  // all returns, not the downsampled ones
+  // The origin: the true sensor position at t_u (the default mount, 8 cm above the CoM).
+  const Eigen::Vector3d origin = run.body->CalcPose(f.time_s) * LidarParams{}.p_BS_m;
+  EXPECT_LT((f.sensor_origin_W - origin).norm(), 0.05);
+  // The points: on the room's walls, pillars or crate.
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes{{{0, 0, 0}, {14, 10, 3}}, {{1.0, 8.0, 0}, {2.2, 9.0, 1.1}}};
+  int i = 0;
+  for (double x : {3.5, 7.0, 10.5}) {
+    for (double y : {3.0, 7.0}) {
+      const Eigen::Vector3d ctr(x + 0.3 * (i++ % 2), y, 0.0);
+      boxes.push_back({ctr - Eigen::Vector3d(0.3, 0.3, 0.0), ctr + Eigen::Vector3d(0.3, 0.3, 3.0)});
+    }
+  }
+  int far = 0;
+  double sum2 = 0.0;
+  for (const Eigen::Vector3f& p : f.points_W) {
+    double d = 1e9;
+    for (const auto& [lo, hi] : boxes) d = std::min(d, DistanceToBoxSurface(p.cast<double>(), lo, hi));
+    sum2 += d * d;
+    far += d > 0.15;
+  }
+  // Range noise 2 cm (1 sigma) and the estimate's error: measured RMS 0.016 m and none farther
+  // than 15 cm (frame 28); bounds about twice the RMS, and 0.5 % of the points.
+  const double rms = std::sqrt(sum2 / static_cast<double>(f.points_W.size()));
+  EXPECT_LT(rms, 0.035);
+  EXPECT_LT(far, static_cast<int>(f.points_W.size() / 200));
+  // Read again: the same frame, not a copy.
+  EXPECT_EQ(run.lio->get_registered_frame_output_port().Eval<RegisteredFrameHandle>(c).get(), handle.get());
+  std::printf("registered frame %lld: %zu points, RMS %.4f m from the room, %d beyond 15 cm\n",
+              static_cast<long long>(f.frame_index), f.points_W.size(), rms, far);
+}
+
 TEST(LidarInertialOdometryTest, InitializesFromRestWithGravityAndGyroBias) {
   PrescribedSpinParams bp;  // at rest
   bp.p0_m = Eigen::Vector3d(5.0, 5.0, 1.0);
