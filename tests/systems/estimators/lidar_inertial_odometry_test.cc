@@ -20,37 +20,12 @@
 #include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/lio_room.h"
 
 namespace spinner::systems::estimators {
 namespace {
 
-/// An axis-aligned box [lo, hi] as 12 triangles.
-physics::TriangleMesh Box(const std::string& name, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, float refl) {
-  physics::TriangleMesh m{name, {}, {}, refl};
-  for (int i = 0; i < 8; ++i) {
-    m.vertices.emplace_back(i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z());
-  }
-  m.triangles = {{0, 1, 3}, {0, 3, 2}, {4, 6, 7}, {4, 7, 5}, {0, 4, 5}, {0, 5, 1},
-                 {2, 3, 7}, {2, 7, 6}, {0, 2, 6}, {0, 6, 4}, {1, 5, 7}, {1, 7, 3}};
-  return m;
-}
-
-/// A 14 x 10 x 3 m room (seen from inside: the box's faces hit from both sides) with pillars.
-physics::Scene MakeRoom() {
-  physics::Scene s;
-  s.AddMesh(Box("room", {0, 0, 0}, {14, 10, 3}, 0.4f));
-  int i = 0;
-  for (float x : {3.5f, 7.0f, 10.5f}) {
-    for (float y : {3.0f, 7.0f}) {
-      const Eigen::Vector3f c(x + 0.3f * static_cast<float>(i % 2), y, 0.0f);
-      s.AddMesh(Box("pillar" + std::to_string(i++), c - Eigen::Vector3f(0.3f, 0.3f, 0.0f),
-                    c + Eigen::Vector3f(0.3f, 0.3f, 3.0f), 0.5f));
-    }
-  }
-  s.AddMesh(Box("crate", {1.0f, 8.0f, 0.0f}, {2.2f, 9.0f, 1.1f}, 0.3f));
-  s.Commit();
-  return s;
-}
+using spinner::testing::MakeRoom;
 
 struct LioRun {
   physics::Scene room = MakeRoom();
@@ -154,13 +129,6 @@ TEST(LidarInertialOdometryTest, TracksASpinningTranslatingBodyInARoomToCentimetr
   EXPECT_GT(run.filter().map().size(), 10000u);
 }
 
-// Distance from p to the nearest face of the axis-aligned box [lo, hi] (inside or outside).
-double DistanceToBoxSurface(const Eigen::Vector3d& p, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  const Eigen::Vector3d outside = (lo - p).cwiseMax(p - hi).cwiseMax(0.0);
-  if (outside.squaredNorm() > 0.0) return outside.norm();
-  return std::min((p - lo).minCoeff(), (hi - p).minCoeff());
-}
-
 // The registered frame: every return of the last processed frame, de-skewed and placed in W by
 // the estimate, lies on the room's geometry (to the range noise and the estimate's error), from
 // the LiDAR's true origin at the frame's update time; it is made once per frame and shared.
@@ -183,19 +151,10 @@ TEST(LidarInertialOdometryTest, TheRegisteredFrameLiesOnTheSceneFromTheSensorsOr
   const Eigen::Vector3d origin = run.body->CalcPose(f.time_s) * LidarParams{}.p_BS_m;
   EXPECT_LT((f.sensor_origin_W - origin).norm(), 0.05);
   // The points: on the room's walls, pillars or crate.
-  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes{{{0, 0, 0}, {14, 10, 3}}, {{1.0, 8.0, 0}, {2.2, 9.0, 1.1}}};
-  int i = 0;
-  for (double x : {3.5, 7.0, 10.5}) {
-    for (double y : {3.0, 7.0}) {
-      const Eigen::Vector3d ctr(x + 0.3 * (i++ % 2), y, 0.0);
-      boxes.push_back({ctr - Eigen::Vector3d(0.3, 0.3, 0.0), ctr + Eigen::Vector3d(0.3, 0.3, 3.0)});
-    }
-  }
   int far = 0;
   double sum2 = 0.0;
   for (const Eigen::Vector3f& p : f.points_W) {
-    double d = 1e9;
-    for (const auto& [lo, hi] : boxes) d = std::min(d, DistanceToBoxSurface(p.cast<double>(), lo, hi));
+    const double d = spinner::testing::DistanceToRoom(p.cast<double>());
     sum2 += d * d;
     far += d > 0.15;
   }
