@@ -15,6 +15,7 @@ add_subdirectory(systems/controllers)
 add_subdirectory(systems/sensors)
 add_subdirectory(systems/planning)
 add_subdirectory(systems/estimators)
+add_subdirectory(systems/mapping)
 add_subdirectory(systems/hardware)
 add_subdirectory(optimization)
 
