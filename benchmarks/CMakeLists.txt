@@ -30,3 +30,6 @@ spinner_executable(NAME bench_fcu_latency SOURCES bench_fcu_latency.cc
        spinner_examples_support)
 # spinner-sweep's cost per case against a bare fork/exec/wait of the same process.
 spinner_executable(NAME bench_sweep SOURCES bench_sweep.cc DEPS spinner_sweep benchmark::benchmark)
+# OccupancyMap: a 20,000-point spinning frame into the 0.2 m rolling window; its queries.
+spinner_executable(NAME bench_occupancy_map SOURCES bench_occupancy_map.cc
+  DEPS spinner_systems_mapping benchmark::benchmark)

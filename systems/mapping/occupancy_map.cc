@@ -10,8 +10,9 @@
 namespace spinner::systems::mapping {
 namespace {
 
-constexpr std::uint8_t kMiss = 1;
-constexpr std::uint8_t kHit = 2;
+inline void SetBit(std::vector<std::uint64_t>* bits, std::uint32_t slot) {
+  (*bits)[slot >> 6] |= std::uint64_t{1} << (slot & 63);
+}
 constexpr double kMaxKey = 1073741824.0;  // 2^30
 
 [[noreturn]] void Bad(const std::string& name, const std::string& rule, double value) {
@@ -107,7 +108,8 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   const std::size_t voxels = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
   log_odds_.assign(voxels, 0.0f);
   inflation_.assign(voxels, 0);
-  flags_.assign(voxels, 0);
+  miss_bits_.assign((voxels + 63) / 64, 0);
+  hit_bits_.assign((voxels + 63) / 64, 0);
   slot_x_.resize(n_[0]);
   slot_y_.resize(n_[1]);
   slot_z_.resize(n_[2]);
@@ -182,48 +184,44 @@ void OccupancyMap::InsertFrame(const Eigen::Vector3d& sensor_origin_W, const std
     } else {
       InsertRay(sensor_origin_W, origin_inside, p);
       const VoxelKey k = KeyOf(p, res);
-      if (InWindow(k)) flags_[Slot(k)] |= kHit;
+      if (InWindow(k)) SetBit(&hit_bits_, Slot(k));
     }
   }
 
-  // Pass 2: one update per flagged voxel, in slot order; a word of eight zero flags is
-  // skipped at once.
+  // Pass 2: one update per flagged voxel, in slot order, 64 flags a word.
   const float hit = static_cast<float>(params_.log_odds_hit);
   const float miss = static_cast<float>(params_.log_odds_miss);
   const float lo = static_cast<float>(params_.log_odds_min);
   const float hi = static_cast<float>(params_.log_odds_max);
-  const std::size_t n = flags_.size();
-  std::uint8_t* flags = flags_.data();
   float* L = log_odds_.data();
-  for (std::size_t base = 0; base < n; base += 8) {
-    if (base + 8 <= n) {
-      std::uint64_t word;
-      std::memcpy(&word, flags + base, 8);
-      if (word == 0) continue;
-    }
-    const std::size_t end = std::min(n, base + 8);
-    for (std::size_t s = base; s < end; ++s) {
-      const std::uint8_t f = flags[s];
-      if (f == 0) continue;
-      flags[s] = 0;
+  for (std::size_t w = 0; w < miss_bits_.size(); ++w) {
+    std::uint64_t any = miss_bits_[w] | hit_bits_[w];
+    if (any == 0) continue;
+    const std::uint64_t hits = hit_bits_[w];
+    miss_bits_[w] = 0;
+    hit_bits_[w] = 0;
+    while (any != 0) {
+      const int b = __builtin_ctzll(any);
+      any &= any - 1;
+      const std::size_t s = w * 64 + static_cast<std::size_t>(b);
       const float before = L[s];
-      const float after = std::min(hi, std::max(lo, before + ((f & kHit) ? hit : miss)));
+      const float after = std::min(hi, std::max(lo, before + (((hits >> b) & 1) != 0 ? hit : miss)));
       L[s] = after;
-      if (IsOccupiedValue(before) != IsOccupiedValue(after)) {
-        // The slot's key: the unique key in the window with this slot.
-        const int sx = static_cast<int>(s / (static_cast<std::size_t>(n_[1]) * n_[2]));
-        const int sy = static_cast<int>((s / n_[2]) % n_[1]);
-        const int sz = static_cast<int>(s % n_[2]);
-        VoxelKey k;
-        const int slot_index[3] = {sx, sy, sz};
-        for (int i = 0; i < 3; ++i) {
-          const int o_mod = ((origin_[i] % n_[i]) + n_[i]) % n_[i];
-          k[i] = origin_[i] + ((slot_index[i] - o_mod) % n_[i] + n_[i]) % n_[i];
-        }
-        AddInflation(k, IsOccupiedValue(after) ? 1 : -1);
-      }
+      if (IsOccupiedValue(before) != IsOccupiedValue(after)) AddInflation(KeyOfSlot(s), IsOccupiedValue(after) ? 1 : -1);
     }
   }
+}
+
+VoxelKey OccupancyMap::KeyOfSlot(std::size_t s) const {
+  // The unique key in the window with this slot.
+  const int slot_index[3] = {static_cast<int>(s / (static_cast<std::size_t>(n_[1]) * n_[2])),
+                             static_cast<int>((s / n_[2]) % n_[1]), static_cast<int>(s % n_[2])};
+  VoxelKey k;
+  for (int i = 0; i < 3; ++i) {
+    const int o_mod = ((origin_[i] % n_[i]) + n_[i]) % n_[i];
+    k[i] = origin_[i] + ((slot_index[i] - o_mod) % n_[i] + n_[i]) % n_[i];
+  }
+  return k;
 }
 
 void OccupancyMap::InsertRay(const Eigen::Vector3d& origin, bool origin_inside, const Eigen::Vector3d& end) {
@@ -249,15 +247,21 @@ void OccupancyMap::InsertRay(const Eigen::Vector3d& origin, bool origin_inside, 
   }
   SegmentTraversal walk(start, end, params_.resolution_m);
   bool entered = false;
-  for (;;) {
-    if (InWindow(walk.key())) {
-      flags_[Slot(walk.key())] |= kMiss;
+  std::uint64_t* bits = miss_bits_.data();
+  const std::uint32_t *tx = slot_x_.data(), *ty = slot_y_.data(), *tz = slot_z_.data();
+  const unsigned nx = n_[0], ny = n_[1], nz = n_[2];
+  const int ox = origin_.x, oy = origin_.y, oz = origin_.z;
+  walk.ForEach([&](int x, int y, int z) {
+    const unsigned rx = static_cast<unsigned>(x - ox), ry = static_cast<unsigned>(y - oy),
+                   rz = static_cast<unsigned>(z - oz);
+    if (rx < nx && ry < ny && rz < nz) {
+      const std::uint32_t slot = tx[rx] + ty[ry] + tz[rz];
+      bits[slot >> 6] |= std::uint64_t{1} << (slot & 63);
       entered = true;
-    } else if (entered) {
-      return;  // left the window
+      return true;
     }
-    if (walk.Next() == 0) return;
-  }
+    return !entered;  // stop once the segment has left the window
+  });
 }
 
 void OccupancyMap::AddInflation(const VoxelKey& k, int delta) {
@@ -390,7 +394,7 @@ std::vector<VoxelKey> OccupancyMap::OccupiedVoxels() const {
 
 std::size_t OccupancyMap::memory_bytes() const {
   return log_odds_.capacity() * sizeof(float) + inflation_.capacity() * sizeof(std::uint16_t) +
-         flags_.capacity() * sizeof(std::uint8_t) +
+         (miss_bits_.capacity() + hit_bits_.capacity()) * sizeof(std::uint64_t) +
          (slot_x_.capacity() + slot_y_.capacity() + slot_z_.capacity()) * sizeof(std::uint32_t) +
          inflation_offsets_.capacity() * sizeof(Offset);
 }

@@ -139,6 +139,7 @@ class OccupancyMap {
     return slot_x_[k.x - origin_.x] + slot_y_[k.y - origin_.y] + slot_z_[k.z - origin_.z];
   }
   bool KeyInWindow(const Eigen::Vector3d& p, VoxelKey* k) const;
+  VoxelKey KeyOfSlot(std::size_t s) const;
   bool IsOccupiedValue(float L) const { return L >= occupied_threshold_f_; }
   void InsertRay(const Eigen::Vector3d& origin, bool origin_inside, const Eigen::Vector3d& end);
   void AddInflation(const VoxelKey& k, int delta);
@@ -153,7 +154,7 @@ class OccupancyMap {
   std::vector<std::uint32_t> slot_x_, slot_y_, slot_z_;
   std::vector<float> log_odds_;
   std::vector<std::uint16_t> inflation_;
-  std::vector<std::uint8_t> flags_;
+  std::vector<std::uint64_t> miss_bits_, hit_bits_;  // the frame's flags, a bit per slot
   std::vector<Offset> inflation_offsets_;
   std::uint64_t version_ = 0;
 };

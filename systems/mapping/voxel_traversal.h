@@ -34,6 +34,7 @@
 /// Header-only and inline: the occupancy map runs it in its per-ray hot loop.
 /// No allocation.
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -60,20 +61,20 @@ inline VoxelKey KeyOf(const Eigen::Vector3d& p, double resolution_m) {
 class SegmentTraversal {
  public:
   /// Starts at key(a); the segment is a -> b.
-  SegmentTraversal(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double resolution_m)
-      : key_(KeyOf(a, resolution_m)) {
+  SegmentTraversal(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double resolution_m) {
     constexpr double kInf = std::numeric_limits<double>::infinity();
-    const VoxelKey end = KeyOf(b, resolution_m);
+    const VoxelKey start = KeyOf(a, resolution_m), end = KeyOf(b, resolution_m);
     for (int i = 0; i < 3; ++i) {
-      remaining_[i] = end[i] > key_[i] ? end[i] - key_[i] : key_[i] - end[i];
+      k_[i] = start[i];
+      remaining_[i] = end[i] > k_[i] ? end[i] - k_[i] : k_[i] - end[i];
       const double d = b[i] - a[i];
       if (d > 0) {
         step_[i] = 1;
-        t_max_[i] = ((key_[i] + 1) * resolution_m - a[i]) / d;
+        t_max_[i] = ((k_[i] + 1) * resolution_m - a[i]) / d;
         t_delta_[i] = resolution_m / d;
       } else if (d < 0) {
         step_[i] = -1;
-        t_max_[i] = (key_[i] * resolution_m - a[i]) / d;
+        t_max_[i] = (k_[i] * resolution_m - a[i]) / d;
         t_delta_[i] = -resolution_m / d;
       } else {
         step_[i] = 0;
@@ -85,14 +86,83 @@ class SegmentTraversal {
   }
 
   /// The voxel the traversal is in.
-  const VoxelKey& key() const { return key_; }
+  VoxelKey key() const { return VoxelKey{k_[0], k_[1], k_[2]}; }
   /// +1, -1 or 0: the direction of axis i.
   int step(int i) const { return step_[i]; }
 
   /// Moves to the next voxel. Returns the axes stepped as a bit mask (bit i: axis
   /// i), or 0 when the segment ends in the current voxel (key() is then key(b)).
   int Next() {
-    const double t = std::fmin(t_max_[0], std::fmin(t_max_[1], t_max_[2]));
+    const double tx = t_max_[0], ty = t_max_[1], tz = t_max_[2];
+    int i;
+    if (tx < ty) {
+      if (tx < tz) i = 0;
+      else if (tz < tx) i = 2;
+      else return NextTied();
+    } else if (ty < tx) {
+      if (ty < tz) i = 1;
+      else if (tz < ty) i = 2;
+      else return NextTied();
+    } else {
+      return NextTied();
+    }
+    Advance(i);
+    return 1 << i;
+  }
+
+  /// Calls visit(x, y, z) for the current voxel and every later one, in order, until the
+  /// segment ends or visit returns false: the same steps as Next(), with the state in
+  /// registers (the occupancy map's hot loop).
+  template <typename Visit>
+  void ForEach(Visit&& visit) {
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    for (;;) {
+      int x = k_[0], y = k_[1], z = k_[2];
+      double tx = t_max_[0], ty = t_max_[1], tz = t_max_[2];
+      int rx = remaining_[0], ry = remaining_[1], rz = remaining_[2];
+      const int sx = step_[0], sy = step_[1], sz = step_[2];
+      const double dx = t_delta_[0], dy = t_delta_[1], dz = t_delta_[2];
+      for (;;) {
+        if (!visit(x, y, z)) return;
+        if (tx < ty) {
+          if (tx < tz) {
+            x += sx;
+            tx = --rx == 0 ? kInf : tx + dx;
+            continue;
+          }
+          if (tz < tx) {
+            z += sz;
+            tz = --rz == 0 ? kInf : tz + dz;
+            continue;
+          }
+        } else if (ty < tx) {
+          if (ty < tz) {
+            y += sy;
+            ty = --ry == 0 ? kInf : ty + dy;
+            continue;
+          }
+          if (tz < ty) {
+            z += sz;
+            tz = --rz == 0 ? kInf : tz + dz;
+            continue;
+          }
+        }
+        break;  // a tie, or the end
+      }
+      k_[0] = x, k_[1] = y, k_[2] = z;
+      t_max_[0] = tx, t_max_[1] = ty, t_max_[2] = tz;
+      remaining_[0] = rx, remaining_[1] = ry, remaining_[2] = rz;
+      if (NextTied() == 0) return;
+    }
+  }
+
+ private:
+  void Advance(int i) {
+    k_[i] += step_[i];
+    t_max_[i] = --remaining_[i] == 0 ? std::numeric_limits<double>::infinity() : t_max_[i] + t_delta_[i];
+  }
+  int NextTied() {
+    const double t = std::min(t_max_[0], std::min(t_max_[1], t_max_[2]));
     if (t == std::numeric_limits<double>::infinity()) return 0;
     int up = 0, down = 0;
     for (int i = 0; i < 3; ++i) {
@@ -100,16 +170,12 @@ class SegmentTraversal {
     }
     const int mask = up != 0 ? up : down;
     for (int i = 0; i < 3; ++i) {
-      if (mask & (1 << i)) {
-        key_[i] += step_[i];
-        t_max_[i] = --remaining_[i] == 0 ? std::numeric_limits<double>::infinity() : t_max_[i] + t_delta_[i];
-      }
+      if (mask & (1 << i)) Advance(i);
     }
     return mask;
   }
 
- private:
-  VoxelKey key_;
+  int k_[3];
   int step_[3];
   double t_max_[3];
   double t_delta_[3];

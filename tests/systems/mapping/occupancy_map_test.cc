@@ -284,7 +284,8 @@ TEST(OccupancyMap, RollingWindowKeepsMemoryAndForgetsWhatLeft) {
   const Room room;
   for (const Eigen::Vector3d& o : Poses()) map.InsertFrame(o, Scan(room, o, 3000, 9));
   const std::size_t memory = map.memory_bytes();
-  EXPECT_EQ(memory, 40u * 30u * 20u * 7u + (40u + 30u + 20u) * 4u + 27u * 12u);
+  // Per voxel a float, a uint16 and two flag bits; the slot tables; the 27 inflation offsets.
+  EXPECT_EQ(memory, 40u * 30u * 20u * 6u + 2u * (40u * 30u * 20u / 64u) * 8u + (40u + 30u + 20u) * 4u + 27u * 12u);
   const std::vector<VoxelKey> seen = map.OccupiedVoxels();
 
   // A small move: what stays in the window keeps its state; inflation stays exact.

@@ -19,6 +19,7 @@ namespace {
 using testing::BruteForceSegmentVoxels;
 using testing::Key;
 
+// Next() and ForEach() (the map's loop) must visit the same voxels.
 std::vector<Key> Traverse(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double res) {
   std::vector<Key> out;
   SegmentTraversal walk(a, b, res);
@@ -27,6 +28,13 @@ std::vector<Key> Traverse(const Eigen::Vector3d& a, const Eigen::Vector3d& b, do
     if (walk.Next() == 0) break;
     if (out.size() > 100000) break;  // a runaway traversal fails below
   }
+  std::vector<Key> each;
+  SegmentTraversal walk2(a, b, res);
+  walk2.ForEach([&](int x, int y, int z) {
+    each.emplace_back(x, y, z);
+    return each.size() <= 100000;
+  });
+  EXPECT_EQ(each, out);
   return out;
 }
 
