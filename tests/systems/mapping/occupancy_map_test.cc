@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/systems/mapping/segment_voxels.h"
+#include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems::mapping {
@@ -331,6 +332,28 @@ TEST(OccupancyMap, RollingWindowKeepsMemoryAndForgetsWhatLeft) {
   map.Recenter(Eigen::Vector3d::Zero());
   EXPECT_TRUE(map.OccupiedVoxels().empty());
   EXPECT_FALSE(map.IsOccupiedInflated(Eigen::Vector3d(2.3, 0.1, 1.0)));
+}
+
+TEST(OccupancyMap, InsertFrameRecenterAndQueriesAllocateNothing) {
+  OccupancyMap map;
+  const Room room;
+  const std::vector<Eigen::Vector3d> poses = Poses();
+  const Points points = Scan(room, poses[0], 5000, 21);
+  map.InsertFrame(poses[0], points);
+  long allocations = 0;
+  double sum = 0;
+  {
+    spinner::testing::CountAllocations count;
+    for (int k = 0; k < 3; ++k) {
+      map.Recenter(Eigen::Vector3d(0.2 * k, 0.0, 0.0));
+      map.InsertFrame(poses[k], points);
+      sum += map.DistanceToNearestOccupied(Eigen::Vector3d(0.1, 0.2, 0.3), 2.0);
+      sum += map.IsOccupiedInflated(Eigen::Vector3d(2.3, 0.1, 1.0)) ? 1 : 0;
+    }
+    allocations = count.count();
+  }
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GT(sum, 0.0);
 }
 
 TEST(OccupancyMap, DefaultWindowIsFortyByFortyByTen) {
