@@ -182,9 +182,20 @@ void OccupancyMap::InsertFrame(const Eigen::Vector3d& sensor_origin_W, const std
     if (len2 > max_len * max_len) {
       InsertRay(sensor_origin_W, origin_inside, sensor_origin_W + d * (max_len / std::sqrt(len2)));
     } else {
-      InsertRay(sensor_origin_W, origin_inside, p);
       const VoxelKey k = KeyOf(p, res);
-      if (InWindow(k)) SetBit(&hit_bits_, Slot(k));
+      if (!InWindow(k)) {
+        InsertRay(sensor_origin_W, origin_inside, p);
+        continue;
+      }
+      const std::uint32_t slot = Slot(k);
+      std::uint64_t& word = hit_bits_[slot >> 6];
+      const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
+      if (!params_.discretize_endpoints) {
+        InsertRay(sensor_origin_W, origin_inside, p);
+      } else if ((word & bit) == 0) {
+        InsertRay(sensor_origin_W, origin_inside, CenterOf(k));  // the first ray into this voxel
+      }
+      word |= bit;
     }
   }
 

@@ -21,14 +21,21 @@
 /// ## InsertFrame: the discretized OctoMap-style update
 /// @code
 ///   pass 1, per point p (in order):
-///     d = p - o;  if |d| > max_ray_length_m: end = o + d max/|d|, no hit;  else end = p, hit
+///     d = p - o;  if |d| > max_ray_length_m: end = o + d max/|d|, no hit
+///                 else if key(p) is outside the window: end = p, no hit
+///                 else: hit at key(p); with discretize_endpoints, end = centre of key(p), and
+///                       the ray is skipped if key(p) already has a hit this frame; else end = p
 ///     for each voxel of SegmentTraversal(o, end) inside the window: flag |= kMiss
-///     if hit and key(p) is inside the window:                           flag(key(p)) |= kHit
 ///   pass 2, per voxel with a flag (a scan of the flag array, in slot order):
 ///     L += (flag & kHit) ? log_odds_hit : log_odds_miss;  L = clamp(L, min, max);  flag = 0
 ///     if the voxel's occupied state flipped: +-1 on the inflation counter of every voxel
 ///       whose centre is within inflation_radius_m of its centre (a precomputed offset list)
 /// @endcode
+/// discretize_endpoints is OctoMap's discretized insertion (insertPointCloud with
+/// discretize): one ray per distinct endpoint voxel, to its centre. Close to the
+/// sensor a voxel of a surface holds many returns, so a frame traces fewer rays (a
+/// third fewer voxels in bench_occupancy_map's hall); the free space is that of rays
+/// ending within half a voxel of the true returns.
 /// So within one frame every voxel gets at most one update, and a hit wins over
 /// any number of misses through the same voxel (a ray grazing a surface another
 /// ray hit does not erase it, and many rays through a voxel near the sensor count
@@ -86,6 +93,9 @@ struct OccupancyMapParams {
   double free_threshold = -0.2;
   /// Returns farther than this (> 0) insert free space up to it and no hit.
   double max_ray_length_m = 40.0;
+  /// One ray per distinct endpoint voxel, to its centre (OctoMap's discretized
+  /// insertion); false: every return's own ray.
+  bool discretize_endpoints = true;
   /// Vehicle radius plus margin (>= 0; at most 30 resolutions).
   double inflation_radius_m = 0.25 + 0.1;
 };

@@ -65,8 +65,15 @@ class ReferenceMap {
     std::set<Key> hits, misses;
     for (const Eigen::Vector3f& pf : points) {
       const Eigen::Vector3d p = pf.cast<double>();
+      const Key key = K(KeyOf(p, p_.resolution_m));
+      if (p_.discretize_endpoints && window.InWindow(V(key))) {
+        // One ray per distinct endpoint voxel, to its centre.
+        if (!hits.insert(key).second) continue;
+        for (const Key& k : BruteForceSegmentVoxels(o, window.CenterOf(V(key)), p_.resolution_m)) misses.insert(k);
+        continue;
+      }
       for (const Key& k : BruteForceSegmentVoxels(o, p, p_.resolution_m)) misses.insert(k);
-      hits.insert(K(KeyOf(p, p_.resolution_m)));
+      hits.insert(key);
     }
     for (const Key& k : misses) {
       if (window.InWindow(V(k)) && !hits.count(k)) Add(k, p_.log_odds_miss);
@@ -99,12 +106,19 @@ OccupancyMapParams SmallWindow() {
   return p;
 }
 
+// Generic positions: from a position with few decimals (1.31, 0.93), a ray to a voxel centre
+// can pass exactly through a voxel edge, where rounding, not the geometry, decides which side
+// the DDA and the slab test take (voxel_traversal.h).
 std::vector<Eigen::Vector3d> Poses() {
-  return {Eigen::Vector3d(0.05, 0.07, 1.03), Eigen::Vector3d(1.31, 0.93, 0.55), Eigen::Vector3d(-1.44, -0.8, 1.7)};
+  return {Eigen::Vector3d(0.0537, 0.0713, 1.0291), Eigen::Vector3d(1.3119, 0.9347, 0.5561),
+          Eigen::Vector3d(-1.4423, -0.8071, 1.7037)};
 }
 
-TEST(OccupancyMap, BoxRoomMatchesBruteForceReplay) {
-  const OccupancyMapParams params = SmallWindow();
+class BoxRoom : public ::testing::TestWithParam<bool> {};
+
+TEST_P(BoxRoom, MatchesBruteForceReplay) {
+  OccupancyMapParams params = SmallWindow();
+  params.discretize_endpoints = GetParam();
   OccupancyMap map(params);
   ReferenceMap reference(params);
   const Room room;
@@ -152,6 +166,9 @@ TEST(OccupancyMap, BoxRoomMatchesBruteForceReplay) {
     EXPECT_NEAR(map.LogOdds(map.CenterOf(V(k))), L, 1e-5);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(OccupancyMap, BoxRoom, ::testing::Values(true, false),
+                         [](const ::testing::TestParamInfo<bool>& param_info) { return param_info.param ? "Discretized" : "EveryRay"; });
 
 TEST(OccupancyMap, RepeatedHitsSaturateAtTheClamp) {
   OccupancyMapParams p = SmallWindow();
