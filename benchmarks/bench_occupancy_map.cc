@@ -8,8 +8,8 @@
 // x axis, the vehicle's yaw advancing 9.3 rad/s over the 0.1 s frame; returns cast
 // analytically against the hall's planes and pillars (ranges ~1-25 m).
 //   BM_InsertFrame          one frame into the steady-state map (frames of 8 spin phases
-//                           and positions in turn); counters: voxels crossed per frame,
-//                           mean range
+//                           and positions in turn); counters: rays traced and voxels
+//                           crossed per frame (discretized endpoints), mean range
 //   BM_InsertFrameMoving    Recenter + InsertFrame, flying 0.15 m per frame (1.5 m/s)
 //   BM_RecenterOneVoxel     Recenter by one voxel in x (a slab of 200 x 50 leaves and enters)
 //   BM_IsOccupiedInflated   per query, uniform in the hall
@@ -20,6 +20,8 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <set>
+#include <tuple>
 #include <vector>
 
 #include <Eigen/Core>
@@ -111,15 +113,22 @@ const Frames& StaticFrames() {
   return frames;
 }
 
-// Voxels the DDA crosses in a frame (for the counter): the same traversal, counted.
-double VoxelsPerFrame(const Frames& f) {
-  double n = 0;
+// Rays traced and voxels crossed in a frame (for the counters), by the default
+// discretized insertion: one ray per distinct endpoint voxel, to its centre.
+void CountTraversal(const Frames& f, double* rays, double* voxels) {
+  std::set<std::tuple<int, int, int>> ends;
+  *rays = *voxels = 0;
   for (const Eigen::Vector3f& p : f.points[0]) {
-    SegmentTraversal walk(f.origins[0], p.cast<double>(), 0.2);
-    do ++n;
-    while (walk.Next() != 0);
+    const VoxelKey k = KeyOf(p.cast<double>(), 0.2);
+    if (!ends.emplace(k.x, k.y, k.z).second) continue;
+    const Eigen::Vector3d centre((k.x + 0.5) * 0.2, (k.y + 0.5) * 0.2, (k.z + 0.5) * 0.2);
+    SegmentTraversal walk(f.origins[0], centre, 0.2);
+    walk.ForEach([&](int, int, int) {
+      ++*voxels;
+      return true;
+    });
+    ++*rays;
   }
-  return n;
 }
 
 void BM_InsertFrame(benchmark::State& state) {
@@ -131,8 +140,11 @@ void BM_InsertFrame(benchmark::State& state) {
     map.InsertFrame(f.origins[k], f.points[k]);
     k = (k + 1) % 8;
   }
+  double rays = 0, voxels = 0;
+  CountTraversal(f, &rays, &voxels);
   state.counters["points"] = kPointsPerFrame;
-  state.counters["voxels_crossed"] = VoxelsPerFrame(f);
+  state.counters["rays"] = rays;
+  state.counters["voxels_crossed"] = voxels;
   state.counters["mean_range_m"] = f.mean_range;
   state.counters["occupied"] = static_cast<double>(map.OccupiedVoxels().size());
 }

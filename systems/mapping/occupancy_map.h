@@ -15,8 +15,8 @@
 /// the window, so Recenter moves no data. It clears the voxels that leave the
 /// window to unknown (log-odds 0) and computes the inflation counters of those
 /// that enter. Memory is fixed by the window at construction (memory_bytes()):
-/// per voxel a float log-odds, a uint16 inflation counter and a uint8 frame flag
-/// (7 B; 14 MB at the defaults, 200 x 200 x 50 voxels). Nothing grows.
+/// per voxel a float log-odds, a uint16 inflation counter and two frame flag bits
+/// (miss, hit; 6.25 B; 12.5 MB at the defaults, 200 x 200 x 50 voxels). Nothing grows.
 ///
 /// ## InsertFrame: the discretized OctoMap-style update
 /// @code
@@ -26,7 +26,7 @@
 ///                 else: hit at key(p); with discretize_endpoints, end = centre of key(p), and
 ///                       the ray is skipped if key(p) already has a hit this frame; else end = p
 ///     for each voxel of SegmentTraversal(o, end) inside the window: flag |= kMiss
-///   pass 2, per voxel with a flag (a scan of the flag array, in slot order):
+///   pass 2, per voxel with a flag (a scan of the flag bits, 64 a word, in slot order):
 ///     L += (flag & kHit) ? log_odds_hit : log_odds_miss;  L = clamp(L, min, max);  flag = 0
 ///     if the voxel's occupied state flipped: +-1 on the inflation counter of every voxel
 ///       whose centre is within inflation_radius_m of its centre (a precomputed offset list)
@@ -42,7 +42,12 @@
 /// once). The free space of a ray includes its own endpoint voxel, which its hit
 /// then overrides. A segment that leaves the window stops there; an origin outside
 /// the window starts at the segment's entry into it. Cost: O(voxels crossed) per
-/// ray, an inline DDA (voxel_traversal.h), no allocation.
+/// ray, an inline DDA (voxel_traversal.h), plus O(voxels in the window / 64) for the
+/// scan and O(inflation offsets) per occupancy flip; no allocation.
+///
+/// ## Recenter
+/// Cost O(voxels leaving x inflation offsets): a shift by one voxel in x moves a slab
+/// of n_y n_z voxels; a jump farther than the window clears everything (O(voxels)).
 ///
 /// ## States
 /// occupied: L >= occupied_threshold;  free: L <= free_threshold;  unknown: in
