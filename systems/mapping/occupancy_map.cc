@@ -110,6 +110,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   inflation_.assign(voxels, 0);
   miss_bits_.assign((voxels + 63) / 64, 0);
   hit_bits_.assign((voxels + 63) / 64, 0);
+  at_min_bits_.assign((voxels + 63) / 64, 0);
   slot_x_.resize(n_[0]);
   slot_y_.resize(n_[1]);
   slot_z_.resize(n_[2]);
@@ -206,11 +207,14 @@ void OccupancyMap::InsertFrame(const Eigen::Vector3d& sensor_origin_W, const std
   const float hi = static_cast<float>(params_.log_odds_max);
   float* L = log_odds_.data();
   for (std::size_t w = 0; w < miss_bits_.size(); ++w) {
-    std::uint64_t any = miss_bits_[w] | hit_bits_[w];
-    if (any == 0) continue;
     const std::uint64_t hits = hit_bits_[w];
+    std::uint64_t any = miss_bits_[w] | hits;
+    if (any == 0) continue;
     miss_bits_[w] = 0;
     hit_bits_[w] = 0;
+    // A voxel at log_odds_min with only misses stays there: skipped without reading it.
+    std::uint64_t at_min = at_min_bits_[w];
+    any &= ~(at_min & ~hits);
     while (any != 0) {
       const int b = __builtin_ctzll(any);
       any &= any - 1;
@@ -218,8 +222,11 @@ void OccupancyMap::InsertFrame(const Eigen::Vector3d& sensor_origin_W, const std
       const float before = L[s];
       const float after = std::min(hi, std::max(lo, before + (((hits >> b) & 1) != 0 ? hit : miss)));
       L[s] = after;
+      const std::uint64_t bit = std::uint64_t{1} << b;
+      at_min = after == lo ? (at_min | bit) : (at_min & ~bit);
       if (IsOccupiedValue(before) != IsOccupiedValue(after)) AddInflation(KeyOfSlot(s), IsOccupiedValue(after) ? 1 : -1);
     }
+    at_min_bits_[w] = at_min;
   }
 }
 
@@ -306,6 +313,7 @@ void OccupancyMap::Recenter(const Eigen::Vector3d& center_W) {
   if (disjoint) {
     std::fill(log_odds_.begin(), log_odds_.end(), 0.0f);
     std::fill(inflation_.begin(), inflation_.end(), 0);
+    std::fill(at_min_bits_.begin(), at_min_bits_.end(), 0);
     SetOrigin(next);
     return;
   }
@@ -315,9 +323,11 @@ void OccupancyMap::Recenter(const Eigen::Vector3d& center_W) {
   const std::array<int, 3> new_hi{next.x + n_[0], next.y + n_[1], next.z + n_[2]};
   // Leaving voxels: withdraw the inflation of the occupied ones, then clear to unknown.
   ForEachKeyInDifference(old_lo, old_hi, new_lo, new_hi, [&](const VoxelKey& k) {
-    float& L = log_odds_[Slot(k)];
+    const std::uint32_t slot = Slot(k);
+    float& L = log_odds_[slot];
     if (IsOccupiedValue(L)) AddInflation(k, -1);
     L = 0.0f;
+    at_min_bits_[slot >> 6] &= ~(std::uint64_t{1} << (slot & 63));
   });
   SetOrigin(next);
   // Entering voxels (in the slots just cleared): unknown, with the counter of the occupied
@@ -405,7 +415,7 @@ std::vector<VoxelKey> OccupancyMap::OccupiedVoxels() const {
 
 std::size_t OccupancyMap::memory_bytes() const {
   return log_odds_.capacity() * sizeof(float) + inflation_.capacity() * sizeof(std::uint16_t) +
-         (miss_bits_.capacity() + hit_bits_.capacity()) * sizeof(std::uint64_t) +
+         (miss_bits_.capacity() + hit_bits_.capacity() + at_min_bits_.capacity()) * sizeof(std::uint64_t) +
          (slot_x_.capacity() + slot_y_.capacity() + slot_z_.capacity()) * sizeof(std::uint32_t) +
          inflation_offsets_.capacity() * sizeof(Offset);
 }

@@ -15,8 +15,9 @@
 /// the window, so Recenter moves no data. It clears the voxels that leave the
 /// window to unknown (log-odds 0) and computes the inflation counters of those
 /// that enter. Memory is fixed by the window at construction (memory_bytes()):
-/// per voxel a float log-odds, a uint16 inflation counter and two frame flag bits
-/// (miss, hit; 6.25 B; 12.5 MB at the defaults, 200 x 200 x 50 voxels). Nothing grows.
+/// per voxel a float log-odds, a uint16 inflation counter, two frame flag bits (miss,
+/// hit) and a bit "at log_odds_min" (6.4 B; 12.8 MB at the defaults, 200 x 200 x 50
+/// voxels). Nothing grows.
 ///
 /// ## InsertFrame: the discretized OctoMap-style update
 /// @code
@@ -26,7 +27,8 @@
 ///                 else: hit at key(p); with discretize_endpoints, end = centre of key(p), and
 ///                       the ray is skipped if key(p) already has a hit this frame; else end = p
 ///     for each voxel of SegmentTraversal(o, end) inside the window: flag |= kMiss
-///   pass 2, per voxel with a flag (a scan of the flag bits, 64 a word, in slot order):
+///   pass 2, per voxel with a flag (a scan of the flag bits, 64 a word, in slot order), but
+///   those with only a miss already at log_odds_min (no change; their bit skips them):
 ///     L += (flag & kHit) ? log_odds_hit : log_odds_miss;  L = clamp(L, min, max);  flag = 0
 ///     if the voxel's occupied state flipped: +-1 on the inflation counter of every voxel
 ///       whose centre is within inflation_radius_m of its centre (a precomputed offset list)
@@ -170,6 +172,7 @@ class OccupancyMap {
   std::vector<float> log_odds_;
   std::vector<std::uint16_t> inflation_;
   std::vector<std::uint64_t> miss_bits_, hit_bits_;  // the frame's flags, a bit per slot
+  std::vector<std::uint64_t> at_min_bits_;           // L == log_odds_min, a bit per slot
   std::vector<Offset> inflation_offsets_;
   std::uint64_t version_ = 0;
 };

@@ -183,6 +183,24 @@ TEST(OccupancyMap, RepeatedHitsSaturateAtTheClamp) {
   // The origin's voxel and those between were seen free once per frame: saturated at the minimum.
   EXPECT_NEAR(map.LogOdds(o), p.log_odds_min, 1e-6);
   EXPECT_EQ(map.At(Eigen::Vector3d(0.8, 0.2, 0.3)), State::kFree);
+  // From the minimum, a hit counts, and so does a miss after it.
+  map.InsertFrame(Eigen::Vector3d(-1.1, 0.1, 0.1), {o.cast<float>()});
+  EXPECT_NEAR(map.LogOdds(o), p.log_odds_min + p.log_odds_hit, 1e-6);
+  map.InsertFrame(o, {target.cast<float>()});
+  EXPECT_NEAR(map.LogOdds(o), p.log_odds_min + p.log_odds_hit + p.log_odds_miss, 1e-6);
+  // Voxels that were at the minimum, cleared by leaving the window (a slab, then everything)
+  // and seen free again, take one miss from unknown.
+  const Eigen::Vector3d between = o + 0.4 * (target - o);  // inside a voxel on the ray
+  ASSERT_NEAR(map.LogOdds(between), p.log_odds_min, 1e-6);
+  for (const double away : {6.0, 50.0}) {
+    map.Recenter(Eigen::Vector3d(away, 0.0, 0.0));
+    map.Recenter(Eigen::Vector3d::Zero());
+    EXPECT_EQ(map.LogOdds(between), 0.0f) << away;
+    map.InsertFrame(o, {target.cast<float>()});
+    EXPECT_NEAR(map.LogOdds(between), p.log_odds_miss, 1e-6) << away;
+    for (int k = 0; k < 6; ++k) map.InsertFrame(o, {target.cast<float>()});
+    EXPECT_NEAR(map.LogOdds(between), p.log_odds_min, 1e-6) << away;
+  }
 }
 
 TEST(OccupancyMap, SaturatedHitThenFreeFlipsAtTheClosedFormCount) {
@@ -302,8 +320,8 @@ TEST(OccupancyMap, RollingWindowKeepsMemoryAndForgetsWhatLeft) {
   const Room room;
   for (const Eigen::Vector3d& o : Poses()) map.InsertFrame(o, Scan(room, o, 3000, 9));
   const std::size_t memory = map.memory_bytes();
-  // Per voxel a float, a uint16 and two flag bits; the slot tables; the 27 inflation offsets.
-  EXPECT_EQ(memory, 40u * 30u * 20u * 6u + 2u * (40u * 30u * 20u / 64u) * 8u + (40u + 30u + 20u) * 4u + 27u * 12u);
+  // Per voxel a float, a uint16 and three bits; the slot tables; the 27 inflation offsets.
+  EXPECT_EQ(memory, 40u * 30u * 20u * 6u + 3u * (40u * 30u * 20u / 64u) * 8u + (40u + 30u + 20u) * 4u + 27u * 12u);
   const std::vector<VoxelKey> seen = map.OccupiedVoxels();
 
   // A small move: what stays in the window keeps its state; inflation stays exact.
