@@ -35,9 +35,9 @@
 /// @endcode
 /// discretize_endpoints is OctoMap's discretized insertion (insertPointCloud with
 /// discretize): one ray per distinct endpoint voxel, to its centre. Close to the
-/// sensor a voxel of a surface holds many returns, so a frame traces fewer rays (a
-/// third fewer voxels in bench_occupancy_map's hall); the free space is that of rays
-/// ending within half a voxel of the true returns.
+/// sensor a voxel of a surface holds many returns, so a frame traces fewer rays and
+/// crosses fewer voxels (bench_occupancy_map counts both); the free space is that of
+/// rays ending within half a voxel of the true returns.
 /// So within one frame every voxel gets at most one update, and a hit wins over
 /// any number of misses through the same voxel (a ray grazing a surface another
 /// ray hit does not erase it, and many rays through a voxel near the sensor count

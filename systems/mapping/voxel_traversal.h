@@ -30,8 +30,10 @@
 /// an up-step and a down-step). The times are exact when res, the endpoints and
 /// res / d are dyadic (0.25, 0.5, ...); the tests use that for corner cases.
 ///
-/// The caller guarantees finite endpoints with |p / res| < 2^30 (int keys).
-/// Header-only and inline: the occupancy map runs it in its per-ray hot loop.
+/// Next() takes one step; ForEach() runs the same steps with the state in registers
+/// and calls a visitor per voxel. The caller guarantees finite endpoints with
+/// |p / res| < 2^30 (int keys). Header-only and inline: the occupancy map runs
+/// ForEach in its per-ray hot loop.
 /// No allocation.
 
 #include <algorithm>
