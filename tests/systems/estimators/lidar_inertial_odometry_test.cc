@@ -20,6 +20,7 @@
 #include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/allocation_counter.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/lio_rig.h"
 #include "tests/test_utilities/lio_room.h"
 
 namespace spinner::systems::estimators {
@@ -36,40 +37,14 @@ struct LioRun {
   std::unique_ptr<Simulator> sim;
 
   LioRun(const PrescribedSpinParams& bp, bool known_start, double t_end) {
-    LidarParams lp;  // the default Mid-360 on SPINNER: 15 deg tilt, 8 cm above the CoM
-    ImuParams ip;    // default noise model, the Mid-360's IMU
-    ip.seed = 7;
-    SetMid360ImuMount(lp.p_BS_m, lp.q_BS, &ip);
-    LidarInertialOdometryParams op;
-    op.q_BI = ip.q_BI;
-    op.p_BI_m = ip.p_BI_m;
-    const Eigen::Isometry3d X_BI = Eigen::Translation3d(ip.p_BI_m) * ip.q_BI;
-    const Eigen::Isometry3d X_BS = Eigen::Translation3d(lp.p_BS_m) * lp.q_BS;
-    op.filter.X_IL = X_BI.inverse(Eigen::Isometry) * X_BS;
-    op.filter.rest_position_W = bp.p0_m + Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()) * ip.p_BI_m;
-    if (known_start) {
-      vehicle::BodyState x0;
-      x0.p_W = bp.p0_m;
-      x0.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()));
-      x0.v_W = bp.v0_m_s;
-      x0.w_B.z() = bp.yaw_rate_rad_s;
-      op.initial_state = x0.ToVector();
-    }
     DiagramBuilder builder;
-    body = builder.AddNamedSystem<PrescribedSpin>("body", bp);
-    auto* lidar = builder.AddNamedSystem<Lidar>("lidar", room, lp);
-    auto* imu = builder.AddNamedSystem<Imu>("imu", ip);
-    lio = builder.AddNamedSystem<LidarInertialOdometry>("lio", op);
+    const spinner::testing::LioRig rig = spinner::testing::AddLioRig(&builder, room, bp, known_start);
+    body = rig.body;
+    lio = rig.lio;
     VectorLogOptions lo;
     lo.period = 0.01;
     lo.offset = 0.0025;
     log = builder.AddNamedSystem<VectorLog>("log", 13 + kHealthSize, lo);
-    builder.Connect(body->get_pose_output_port(), lidar->get_pose_input_port());
-    builder.Connect(body->get_pose_output_port(), imu->get_pose_input_port());
-    builder.Connect(body->get_velocity_output_port(), imu->get_velocity_input_port());
-    builder.Connect(body->get_acceleration_output_port(), imu->get_acceleration_input_port());
-    builder.Connect(imu->get_imu_stamped_output_port(), lio->get_imu_input_port());
-    builder.Connect(lidar->get_point_cloud_output_port(), lio->get_point_cloud_input_port());
     auto* mux = builder.AddNamedSystem<Mux>("mux", std::vector<int>{13, kHealthSize});
     builder.Connect(lio->get_state_output_port(), mux->get_input_port(0));
     builder.Connect(lio->get_health_output_port(), mux->get_input_port(1));

@@ -16,13 +16,13 @@
 #include "spinner/systems/sensors/lidar.h"
 #include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/lio_rig.h"
 #include "tests/test_utilities/lio_room.h"
 
 namespace spinner::systems::mapping {
 namespace {
 
 using estimators::LidarInertialOdometry;
-using estimators::LidarInertialOdometryParams;
 
 struct MapRun {
   physics::Scene room = spinner::testing::MakeRoom();
@@ -38,36 +38,13 @@ struct MapRun {
     bp.v0_m_s = Eigen::Vector3d(0.5, 0.3, 0.05);
     bp.yaw_rate_rad_s = 9.3;
     bp.yaw0_rad = 0.4;
-    LidarParams lp;
-    ImuParams ip;
-    ip.seed = 7;
-    SetMid360ImuMount(lp.p_BS_m, lp.q_BS, &ip);
-    LidarInertialOdometryParams op;
-    op.q_BI = ip.q_BI;
-    op.p_BI_m = ip.p_BI_m;
-    const Eigen::Isometry3d X_BI = Eigen::Translation3d(ip.p_BI_m) * ip.q_BI;
-    const Eigen::Isometry3d X_BS = Eigen::Translation3d(lp.p_BS_m) * lp.q_BS;
-    op.filter.X_IL = X_BI.inverse(Eigen::Isometry) * X_BS;
-    vehicle::BodyState x0;
-    x0.p_W = bp.p0_m;
-    x0.q_WB = Eigen::Quaterniond(Eigen::AngleAxisd(bp.yaw0_rad, Eigen::Vector3d::UnitZ()));
-    x0.v_W = bp.v0_m_s;
-    x0.w_B.z() = bp.yaw_rate_rad_s;
-    op.initial_state = x0.ToVector();
     OnboardMapParams mp;
     mp.map.window_size_m = {20.0, 20.0, 6.0};
     DiagramBuilder builder;
-    body = builder.AddNamedSystem<PrescribedSpin>("body", bp);
-    auto* lidar = builder.AddNamedSystem<Lidar>("lidar", room, lp);
-    auto* imu = builder.AddNamedSystem<Imu>("imu", ip);
-    lio = builder.AddNamedSystem<LidarInertialOdometry>("lio", op);
+    const spinner::testing::LioRig rig = spinner::testing::AddLioRig(&builder, room, bp, /*known_start=*/true);
+    body = rig.body;
+    lio = rig.lio;
     map = builder.AddNamedSystem<OnboardMap>("map", mp);
-    builder.Connect(body->get_pose_output_port(), lidar->get_pose_input_port());
-    builder.Connect(body->get_pose_output_port(), imu->get_pose_input_port());
-    builder.Connect(body->get_velocity_output_port(), imu->get_velocity_input_port());
-    builder.Connect(body->get_acceleration_output_port(), imu->get_acceleration_input_port());
-    builder.Connect(imu->get_imu_stamped_output_port(), lio->get_imu_input_port());
-    builder.Connect(lidar->get_point_cloud_output_port(), lio->get_point_cloud_input_port());
     builder.Connect(lio->get_registered_frame_output_port(), map->get_registered_frame_input_port());
     diagram = builder.Build();
     sim = std::make_unique<Simulator>(*diagram);
