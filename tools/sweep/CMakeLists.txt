@@ -3,5 +3,5 @@
 set(MPI_CXX_SKIP_MPICXX ON)
 find_package(MPI REQUIRED COMPONENTS CXX)
 spinner_executable(NAME spinner-sweep SOURCES spinner_sweep.cc mpi_links.cc
-  DEPS spinner_sweep spinner_study MPI::MPI_CXX)
+  DEPS spinner_sweep spinner_study nlohmann_json::nlohmann_json MPI::MPI_CXX)
 install(TARGETS spinner-sweep RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

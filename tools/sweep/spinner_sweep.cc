@@ -13,12 +13,15 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <unistd.h>
+
+#include <nlohmann/json.hpp>
 
 #include "spinner/study/sweep/sweep_runner.h"
 #include "spinner/study/sweep/sweep_spec.h"
@@ -133,6 +136,26 @@ std::string ResolveStudy(const study::sweep::SweepSpec& spec) {
 
 void OnSignal(int) { study::sweep::RequestStop(); }
 
+// Each cell's figures from summary.json, one line each: what a user looks at first.
+void PrintSummary(const fs::path& out) {
+  std::ifstream in(out / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(in, nullptr, false);
+  if (s.is_discarded()) return;
+  for (const nlohmann::json& cell : s["cells"]) {
+    std::printf("%s (%d of %d cases ok):\n", cell["label"].get<std::string>().c_str(), cell["ok"].get<int>(),
+                cell["cases"].get<int>());
+    for (const auto& [name, f] : cell["figures"].items()) {
+      if (f["count"].get<int>() == 0 || !f["median"].is_number()) {
+        std::printf("  %-24s no values\n", name.c_str());
+        continue;
+      }
+      std::printf("  %-24s median %-10.4g p95 %-10.4g worst %-10.4g (%s)\n", name.c_str(), f["median"].get<double>(),
+                  f["p95"].get<double>(), f["worst"]["value"].get<double>(),
+                  f["worst"]["dir"].get<std::string>().c_str());
+    }
+  }
+}
+
 int Main(int argc, char** argv) {
   const Options options = Parse(argc, argv);
   if (options.help) {
@@ -154,6 +177,7 @@ int Main(int argc, char** argv) {
   }
   if (options.tables) {
     const auto totals = study::sweep::WriteSweepTables(spec, study::sweep::ExpandCases(spec), out, executable, nullptr);
+    if (!options.quiet) PrintSummary(out);
     std::printf("spinner-sweep: %d cases: %d ok, %d failed, %d not run (%s)\n", totals.cases, totals.ok, totals.failed,
                 totals.not_run, (out / "sweep.csv").c_str());
     return totals.failed > 0 || totals.not_run > 0 ? 1 : 0;
@@ -195,6 +219,7 @@ int Main(int argc, char** argv) {
     mpi->Abort(2);
   }
   if (!options.quiet) {
+    PrintSummary(out);
     std::fprintf(stderr, "spinner-sweep: %d cases (%d run now, %d already finished): %d ok, %d failed, %d not run; %s\n",
                  totals.cases, stats.ran, stats.skipped, totals.ok, totals.failed, totals.not_run,
                  (out / "sweep.csv").c_str());
