@@ -28,6 +28,7 @@
 
 #include "examples/support/flight_config.h"
 #include "examples/support/mission.h"
+#include "examples/support/scene_clearance.h"
 #include "examples/support/simulated_flight.h"
 #include "examples/support/spinner_config.h"
 #include "spinner/study/statistics.h"
@@ -131,6 +132,9 @@ struct Mission {
   std::unique_ptr<examples::SimulatedFlight> flight;
   examples::MissionOutcome outcome{};
   examples::LioSummary lio{};
+  // The onboard map (onboard_map.enabled), judged against the true scene: its occupied
+  // voxels, and how many of their centres lie within 0.3 m of a true surface.
+  double map_occupied = 0, map_on_surface = 0;
 };
 
 Mission Fly(const NavigateConfig& c, const examples::MissionWorld& world, const examples::FlightParams& flight,
@@ -148,6 +152,13 @@ Mission Fly(const NavigateConfig& c, const examples::MissionWorld& world, const 
   m.flight->Finish();
   m.outcome = examples::EvaluateMission(m.flight->trace(), *minco, world.waypoints, world.scene, c.tolerance_m);
   m.lio = m.flight->SummarizeLio(ply_path);
+  if (const systems::mapping::OccupancyMap* map = m.flight->onboard_map()) {
+    const examples::SceneClearance truth(world.scene);
+    for (const systems::mapping::VoxelKey& k : map->OccupiedVoxels()) {
+      ++m.map_occupied;
+      m.map_on_surface += truth.Distance(map->CenterOf(k), 1.0) <= 0.3 ? 1 : 0;
+    }
+  }
   return m;
 }
 
@@ -175,6 +186,16 @@ void SetFlightResults(study::Results* r, const std::string& prefix, const Missio
   r->Set(prefix + "trim_yaw_rate_rad_s", f.trim_yaw_rate_rad_s());
   r->Set(prefix + "nmpc_failures", f.nmpc_failures());
   study::SetSolveTimeStats(r, prefix + "nmpc", f.nmpc().solve_ms, nmpc_period_ms);
+  if (const systems::mapping::OccupancyMap* map = f.onboard_map()) {
+    r->Set(prefix + "onboard_map.frames", static_cast<long long>(f.map_insert_ms().size()));
+    r->Set(prefix + "onboard_map.occupied_voxels", m.map_occupied);
+    // The judge's check (the true scene): the share of the occupied voxels within 0.3 m of a
+    // true surface (half a voxel's diagonal at 0.2 m is 0.17 m).
+    r->Set(prefix + "onboard_map.on_true_surface_fraction",
+           m.map_occupied > 0 ? std::optional<double>(m.map_on_surface / m.map_occupied) : std::nullopt);
+    r->Set(prefix + "onboard_map.memory_bytes", static_cast<long long>(map->memory_bytes()));
+    study::SetPercentiles(r, prefix + "onboard_map.insert_ms", f.map_insert_ms());
+  }
   r->Set(prefix + "wall_s", f.wall_s());
 }
 

@@ -41,7 +41,15 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
     builder->Connect(stack.lio->get_state_output_port(), state_in->get_input_port(0));
     stack.lidar_imu = &stack.lio->get_imu_input_port();
     stack.point_cloud = &stack.lio->get_point_cloud_input_port();
+    if (params.use_onboard_map) {
+      stack.onboard_map = builder->AddNamedSystem<systems::mapping::OnboardMap>("onboard_map", params.onboard_map);
+      builder->Connect(stack.lio->get_registered_frame_output_port(),
+                       stack.onboard_map->get_registered_frame_input_port());
+    }
   } else {
+    if (params.use_onboard_map) {
+      throw std::invalid_argument("AddFlightStack: use_onboard_map needs the stack's own LIO (estimator kLio)");
+    }
     stack.state = &state_in->get_input_port(0);
   }
   bool rpm_used = false;

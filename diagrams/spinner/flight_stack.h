@@ -28,6 +28,10 @@
 /// on `estimate`. This is the paper's configuration (FAST-LIVO2 on board, no external
 /// positioning), the same for the simulated and the hardware vehicle.
 ///
+/// With kLio and use_onboard_map, an OnboardMap ("onboard_map") builds the vehicle's occupancy
+/// map from the LIO's registered frames (systems/mapping/onboard_map.h); nothing reads it yet
+/// (the planner will), so it changes nothing in the flight.
+///
 /// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"), "lio" (with kLio),
 /// "disturbance_observer" (or "no_disturbance"), and the fan-outs "state_in" and "rpm_in"
 /// (PassThroughs, so that the stack has one input per signal). Every output of the stack
@@ -42,6 +46,7 @@
 #include "spinner/systems/controllers/nmpc.h"
 #include "spinner/systems/controllers/thrust_to_rpm.h"
 #include "spinner/systems/estimators/lidar_inertial_odometry.h"
+#include "spinner/systems/mapping/onboard_map.h"
 #include "spinner/systems/planning/trajectory.h"
 #include "spinner/systems/planning/trajectory_source.h"
 #include "spinner/vehicle/vehicle_model.h"
@@ -62,6 +67,10 @@ struct FlightStackParams {
   enum class Estimator { kExternal, kLio };
   Estimator estimator = Estimator::kExternal;
   systems::estimators::LidarInertialOdometryParams lio;
+  /// With kLio: the onboard occupancy map on the LIO's frames (AddFlightStack throws
+  /// std::invalid_argument if it is asked for with kExternal).
+  bool use_onboard_map = false;
+  systems::mapping::OnboardMapParams onboard_map;
 };
 
 /// `gains` (rates, weights, filters, estimator) flying on `model`, with the NMPC model's yaw
@@ -78,6 +87,7 @@ struct FlightStack {
   systems::ThrustToRpm* thrust_to_rpm = nullptr; ///< null with INDI
   systems::DisturbanceObserver* disturbance = nullptr;  ///< null without the observer
   systems::estimators::LidarInertialOdometry* lio = nullptr;  ///< null with kExternal
+  systems::mapping::OnboardMap* onboard_map = nullptr;        ///< null without use_onboard_map
   // Where the vehicle connects.
   const systems::InputPort* state = nullptr;     ///< [13] p, q_WB, v_W, w_B (null with kLio)
   const systems::InputPort* lidar_imu = nullptr;    ///< [7] t, gyro, accel of the LiDAR's IMU (kLio)

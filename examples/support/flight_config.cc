@@ -70,6 +70,11 @@ lio:                                     # systems/estimators/lio_filter.h
   point_sigma_m: 0.0316                  # FAST-LIO2's LASER_POINT_COV = 0.001 m^2
   min_range_m: 0.4
   max_range_m: 40.0
+onboard_map:                             # systems/mapping/onboard_map.h, with estimator: lio
+  enabled: false                         # the occupancy map the LIO's frames build (no planner reads it yet)
+  resolution_m: 0.2
+  window_size_m: [40.0, 40.0, 10.0]      # the rolling window around the vehicle
+  inflation_radius_m: 0.35               # the vehicle's radius (0.25 m) and a margin
 lio_scene:                               # for studies without a scene (spinner-track, -gust)
   name: garage                           # physics/scene_generators.h, default options
   origin_m: [26.0, 7.5, 0.0]             # the study's origin in the garage (an aisle's middle)
@@ -267,6 +272,22 @@ diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
     systems::estimators::LioFilter check(lio);
   } catch (const std::invalid_argument& e) {
     Rethrow(c, "lio", e);
+  }
+  gains.use_onboard_map = c.GetBool("onboard_map.enabled");
+  if (gains.use_onboard_map && estimator != "lio") {
+    c.ThrowInvalid("onboard_map.enabled", "needs estimator: lio (the map is built from the LIO's frames)");
+  }
+  systems::mapping::OccupancyMapParams& map = gains.onboard_map.map;
+  map.resolution_m = c.GetDouble("onboard_map.resolution_m");
+  const Eigen::Vector3d window = Fixed<3>(c, "onboard_map.window_size_m");
+  map.window_size_m = {window.x(), window.y(), window.z()};
+  map.inflation_radius_m = c.GetDouble("onboard_map.inflation_radius_m");
+  if (gains.use_onboard_map) {
+    try {
+      systems::mapping::OccupancyMap check(map);
+    } catch (const std::invalid_argument& e) {
+      Rethrow(c, "onboard_map", e);
+    }
   }
   const double spin = c.GetDouble("controller.nmpc.model_spin_rate_rad_s");
   if (!(spin > 0.0)) c.ThrowInvalid("controller.nmpc.model_spin_rate_rad_s", "must be positive");

@@ -140,6 +140,7 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
   nmpc_context_ = &diagram_->GetSubsystemContext(*stack_.nmpc, root);
   estimate_context_ = &diagram_->GetSubsystemContext(stack_.estimate->get_system(), root);
   if (stack_.lio != nullptr) lio_context_ = &diagram_->GetSubsystemContext(*stack_.lio, root);
+  if (stack_.onboard_map != nullptr) map_context_ = &diagram_->GetSubsystemContext(*stack_.onboard_map, root);
   bar_ = std::make_unique<study::ProgressBar>(setup.progress.label, setup.progress.end_time_s,
                                               setup.progress.enabled);
   simulator_->set_monitor([this](const systems::Context& c) { OnStep(c); });
@@ -168,6 +169,17 @@ void SimulatedFlight::OnStep(const systems::Context& root) {
       lio_ms_.push_back(h[systems::estimators::kHealthWallMs]);
     }
   }
+  if (map_context_ != nullptr) {
+    const Eigen::VectorXd& m = stack_.onboard_map->get_status_output_port().Eval(*map_context_);
+    if (m[systems::mapping::kMapFramesInserted] != last_map_frames_) {
+      last_map_frames_ = m[systems::mapping::kMapFramesInserted];
+      map_ms_.push_back(m[systems::mapping::kMapLastInsertMs]);
+    }
+  }
+}
+
+const systems::mapping::OccupancyMap* SimulatedFlight::onboard_map() const {
+  return map_context_ != nullptr ? &stack_.onboard_map->map(*map_context_) : nullptr;
 }
 
 void SimulatedFlight::AdvanceTo(double t) { simulator_->AdvanceTo(t); }

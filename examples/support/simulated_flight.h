@@ -18,7 +18,8 @@
 /// Recorded:
 /// * every NMPC solve, once (a monitor after each step reads the NMPC's stats port): its time,
 ///   status, iterations, wall-clock solve time, failures so far and cost -- NmpcLog;
-/// * with the LIO, the wall time of every frame it processed;
+/// * with the LIO, the wall time of every frame it processed; with the onboard map, of every
+///   frame it inserted;
 /// * at each Record(): the time, the reference, the estimate (the stack's `estimate` port)
 ///   and the true position, the roll and pitch (ZYX Euler) and thrust-axis tilt of the true
 ///   attitude, the true yaw rate, |p - p_ref|, |p_est - p|, the wind speed at the vehicle and,
@@ -133,6 +134,9 @@ class SimulatedFlight {
   const FlightTrace& trace() const { return trace_; }
   const NmpcLog& nmpc() const { return nmpc_; }
   const std::vector<double>& lio_frame_ms() const { return lio_ms_; }
+  const std::vector<double>& map_insert_ms() const { return map_ms_; }
+  /// The onboard map now (null without it, FlightStackParams::use_onboard_map).
+  const systems::mapping::OccupancyMap* onboard_map() const;
 
   /// The true state now.
   physics::SpinnerState TrueState() const;
@@ -163,13 +167,14 @@ class SimulatedFlight {
   const systems::Context* nmpc_context_ = nullptr;
   const systems::Context* estimate_context_ = nullptr;
   const systems::Context* lio_context_ = nullptr;
+  const systems::Context* map_context_ = nullptr;
   std::unique_ptr<study::ProgressBar> bar_;
   double trim_yaw_rate_ = 0.0;
-  double last_solves_ = 0.0, last_frames_ = 0.0;
+  double last_solves_ = 0.0, last_frames_ = 0.0, last_map_frames_ = 0.0;
   double wall0_ = 0.0, wall_s_ = -1.0;
   FlightTrace trace_;
   NmpcLog nmpc_;
-  std::vector<double> lio_ms_;
+  std::vector<double> lio_ms_, map_ms_;
 };
 
 }  // namespace spinner::examples

@@ -90,6 +90,10 @@ void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
              cells >= 1.0 && cells <= 1000.0 && std::abs(voxel / leaf - cells) <= 1e-6 * cells,
              "lio.map_voxel_m must be a whole multiple (1 to 1000) of lio.map_leaf_m");
   a->Check("lio.map_radius_m", Positive(1e4));
+  a->Check("onboard_map.enabled");
+  a->Check("onboard_map.resolution_m", Between(0.02, 5.0));
+  a->Check("onboard_map.window_size_m", Between(1.0, 500.0), Exactly(3));
+  a->Check("onboard_map.inflation_radius_m", NonNegative(3.0));
   a->Check("lio.max_iterations", Between(1, 100));
   a->Check("lio.num_neighbors", Between(3, 100));
   a->Check("lio.max_neighbor_distance_m", Positive(100.0));

@@ -23,7 +23,10 @@ TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-test";
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
-  ASSERT_EQ(RunStudy("--set mission.max_time_s=15 --out " + out.string(), out / "log.txt"), 0)
+  // With the onboard map on: it reads the LIO's frames and changes nothing in the flight.
+  ASSERT_EQ(RunStudy("--set mission.max_time_s=15 --set onboard_map.enabled=true --out " + out.string(),
+                     out / "log.txt"),
+            0)
       << ReadFile(out / "log.txt");
   std::ifstream in(out / "results.json");
   const auto r = nlohmann::json::parse(in);
@@ -48,6 +51,13 @@ TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
   EXPECT_GT(r.at("map_points").get<double>(), 36000.0);
   EXPECT_GT(r.at("lio_ms").at("median").get<double>(), 0.0);
   EXPECT_EQ(r.at("nmpc_failures").get<double>(), 0.0);
+  // The onboard map, judged against the true garage (measured: 149 frames, 25,076 occupied
+  // voxels, all within 0.3 m of a true surface, insertion median 4.6 ms).
+  const auto& map = r.at("onboard_map");
+  EXPECT_EQ(map.at("frames").get<double>(), 149.0);
+  EXPECT_GT(map.at("occupied_voxels").get<double>(), 12000.0);
+  EXPECT_GT(map.at("on_true_surface_fraction").get<double>(), 0.98);
+  EXPECT_GT(map.at("insert_ms").at("median").get<double>(), 0.0);
   for (const char* f : {"trajectories.csv", "top_view.csv", "map.ply"}) {
     EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
   }
@@ -80,6 +90,12 @@ TEST(NavigateExampleTest, ABadSceneOrEstimatorIsNamedAndExitsWithStatusTwo) {
   EXPECT_NE(ReadFile(out / "log.txt").find("estimator"), std::string::npos) << ReadFile(out / "log.txt");
   EXPECT_EQ(RunStudy("--set lio.point_sigma_m=-1 --out " + out.string(), out / "log.txt"), 2);
   EXPECT_NE(ReadFile(out / "log.txt").find("lio.point_sigma_m"), std::string::npos) << ReadFile(out / "log.txt");
+  // The onboard map is built from the LIO's frames: on the state feed it is an error naming the key.
+  EXPECT_EQ(RunStudy("--set estimator=state_sensor --set onboard_map.enabled=true --out " + out.string(),
+                     out / "log.txt"),
+            2);
+  EXPECT_NE(ReadFile(out / "log.txt").find("onboard_map.enabled"), std::string::npos) << ReadFile(out / "log.txt");
+  EXPECT_NE(ReadFile(out / "log.txt").find("needs estimator: lio"), std::string::npos) << ReadFile(out / "log.txt");
 }
 
 }  // namespace
