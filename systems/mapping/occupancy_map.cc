@@ -181,20 +181,20 @@ void OccupancyMap::InsertFrame(const Eigen::Vector3d& sensor_origin_W, const std
     const Eigen::Vector3d d = p - sensor_origin_W;
     const double len2 = d.squaredNorm();
     if (len2 > max_len * max_len) {
-      InsertRay(sensor_origin_W, origin_inside, sensor_origin_W + d * (max_len / std::sqrt(len2)));
+      InsertRay(sensor_origin_W, origin_inside, sensor_origin_W + d * (max_len / std::sqrt(len2)), false);
     } else {
       const VoxelKey k = KeyOf(p, res);
       if (!InWindow(k)) {
-        InsertRay(sensor_origin_W, origin_inside, p);
+        InsertRay(sensor_origin_W, origin_inside, p, false);
         continue;
       }
       const std::uint32_t slot = Slot(k);
       std::uint64_t& word = hit_bits_[slot >> 6];
       const std::uint64_t bit = std::uint64_t{1} << (slot & 63);
       if (!params_.discretize_endpoints) {
-        InsertRay(sensor_origin_W, origin_inside, p);
+        InsertRay(sensor_origin_W, origin_inside, p, true);
       } else if ((word & bit) == 0) {
-        InsertRay(sensor_origin_W, origin_inside, CenterOf(k));  // the first ray into this voxel
+        InsertRay(sensor_origin_W, origin_inside, CenterOf(k), true);  // the first ray into this voxel
       }
       word |= bit;
     }
@@ -242,7 +242,8 @@ VoxelKey OccupancyMap::KeyOfSlot(std::size_t s) const {
   return k;
 }
 
-void OccupancyMap::InsertRay(const Eigen::Vector3d& origin, bool origin_inside, const Eigen::Vector3d& end) {
+void OccupancyMap::InsertRay(const Eigen::Vector3d& origin, bool origin_inside, const Eigen::Vector3d& end,
+                             bool end_inside) {
   Eigen::Vector3d start = origin;
   if (!origin_inside) {
     // Clip to the window's box (slab test); the segment starts where it enters.
@@ -269,6 +270,16 @@ void OccupancyMap::InsertRay(const Eigen::Vector3d& origin, bool origin_inside, 
   const std::uint32_t *tx = slot_x_.data(), *ty = slot_y_.data(), *tz = slot_z_.data();
   const unsigned nx = n_[0], ny = n_[1], nz = n_[2];
   const int ox = origin_.x, oy = origin_.y, oz = origin_.z;
+  if (origin_inside && end_inside) {
+    // Both ends in the window: so is every voxel between (the keys are monotone per
+    // axis between key(start) and key(end), and the window is a box) -- no check.
+    walk.ForEach([&](int x, int y, int z) {
+      const std::uint32_t slot = tx[x - ox] + ty[y - oy] + tz[z - oz];
+      bits[slot >> 6] |= std::uint64_t{1} << (slot & 63);
+      return true;
+    });
+    return;
+  }
   walk.ForEach([&](int x, int y, int z) {
     const unsigned rx = static_cast<unsigned>(x - ox), ry = static_cast<unsigned>(y - oy),
                    rz = static_cast<unsigned>(z - oz);

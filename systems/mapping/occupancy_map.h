@@ -158,7 +158,8 @@ class OccupancyMap {
   bool KeyInWindow(const Eigen::Vector3d& p, VoxelKey* k) const;
   VoxelKey KeyOfSlot(std::size_t s) const;
   bool IsOccupiedValue(float L) const { return L >= occupied_threshold_f_; }
-  void InsertRay(const Eigen::Vector3d& origin, bool origin_inside, const Eigen::Vector3d& end);
+  // end_inside: key(end) is in the window (then no voxel of the segment needs a check).
+  void InsertRay(const Eigen::Vector3d& origin, bool origin_inside, const Eigen::Vector3d& end, bool end_inside);
   void AddInflation(const VoxelKey& k, int delta);
   int CountOccupiedWithinInflation(const VoxelKey& k) const;
   void SetOrigin(const VoxelKey& origin);
