@@ -20,12 +20,14 @@ struct Refusal {
 };
 
 // Runs spinner-<study> with `args` into a fresh directory that holds an earlier run's results.
+// The directory and the log are the test's own (ctest runs the tests of this file at once).
 Refusal RunBad(const std::string& study, const std::string& args, bool own_out = true) {
-  const auto out = std::filesystem::temp_directory_path() / ("spinner-config-errors-" + study);
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const auto out = std::filesystem::temp_directory_path() / ("spinner-config-errors-" + test + "-" + study);
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
   std::ofstream(out / "results.json") << "{\"study\": \"" << study << "\"}\n";
-  const auto log = out.parent_path() / ("spinner-config-errors-" + study + ".log");
+  const auto log = out.parent_path() / ("spinner-config-errors-" + test + "-" + study + ".log");
   Refusal r;
   r.status = ::spinner::testing::RunStudyBinary(
       "spinner-" + study, (own_out ? "--out " + out.string() + " " : std::string()) + args, log);
