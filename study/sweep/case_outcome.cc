@@ -98,16 +98,10 @@ std::string TailOfFile(const std::filesystem::path& file, int max_lines, std::si
   return at == std::string::npos || at == 0 ? clean : clean.substr(at + 1);
 }
 
-std::optional<double> ReadJsonNumber(const std::filesystem::path& file, const std::string& path) {
-  std::ifstream in(file);
-  if (!in) return std::nullopt;
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::exception& e) {
-    throw SweepError(file.string() + ": not JSON: " + e.what());
-  }
-  const json* node = &j;
+namespace {
+
+std::optional<double> NumberAt(const json& root, const std::string& path) {
+  const json* node = &root;
   std::stringstream ss(path);
   std::string part;
   while (std::getline(ss, part, '.')) {
@@ -127,6 +121,27 @@ std::optional<double> ReadJsonNumber(const std::filesystem::path& file, const st
   if (node->is_boolean()) return node->get<bool>() ? 1.0 : 0.0;
   if (node->is_number()) return node->get<double>();
   return std::nullopt;
+}
+
+}  // namespace
+
+std::vector<std::optional<double>> ReadJsonNumbers(const std::filesystem::path& file,
+                                                   const std::vector<std::string>& paths) {
+  std::vector<std::optional<double>> out(paths.size());
+  std::ifstream in(file);
+  if (!in) return out;
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::exception& e) {
+    throw SweepError(file.string() + ": not JSON: " + e.what());
+  }
+  for (std::size_t i = 0; i < paths.size(); ++i) out[i] = NumberAt(j, paths[i]);
+  return out;
+}
+
+std::optional<double> ReadJsonNumber(const std::filesystem::path& file, const std::string& path) {
+  return ReadJsonNumbers(file, {path}).front();
 }
 
 std::string HostName() {

@@ -52,6 +52,9 @@ std::string TailOfFile(const std::filesystem::path& file, int max_lines = 20, st
 /// `file`: a number, or a bool as 0/1. nullopt if the file, the path or a number is missing
 /// (null included). @throws SweepError if the file exists but is not JSON.
 std::optional<double> ReadJsonNumber(const std::filesystem::path& file, const std::string& path);
+/// The same for several paths, reading the file once.
+std::vector<std::optional<double>> ReadJsonNumbers(const std::filesystem::path& file,
+                                                   const std::vector<std::string>& paths);
 
 /// The host's name (for the record of where a case ran).
 std::string HostName();

@@ -96,11 +96,17 @@ SweepRunner::SweepRunner(SweepSpec spec, SweepRunOptions options)
 
 std::filesystem::path SweepRunner::CaseDir(const SweepCase& c) const { return options_.out_dir / "cases" / c.id; }
 
-CaseOutcome SweepRunner::RunBlocking(const SweepCase& c) {
+CaseProcess SweepRunner::Launch(const SweepCase& c, std::vector<std::string>* args) const {
   const std::filesystem::path dir = CaseDir(c);
   std::filesystem::create_directories(dir);
-  const std::vector<std::string> args = c.Arguments(spec_, dir);
-  CaseProcess p = CaseProcess::Start(options_.executable, args, dir / "stdout.txt", dir / "stderr.txt");
+  *args = c.Arguments(spec_, dir);
+  return CaseProcess::Start(options_.executable, *args, dir / "stdout.txt", dir / "stderr.txt");
+}
+
+CaseOutcome SweepRunner::RunBlocking(const SweepCase& c) {
+  const std::filesystem::path dir = CaseDir(c);
+  std::vector<std::string> args;
+  CaseProcess p = Launch(c, &args);
   while (!p.Poll()) {
     if (StopRequested()) {
       p.Kill();
@@ -185,10 +191,8 @@ SweepRunStats SweepRunner::Coordinate(WorkerLink* workers) {
       while (static_cast<int>(running.size()) < options_.jobs && !queue.empty()) {
         const SweepCase& c = cases_[static_cast<std::size_t>(queue.front())];
         queue.pop_front();
-        const std::filesystem::path dir = CaseDir(c);
-        std::filesystem::create_directories(dir);
-        std::vector<std::string> args = c.Arguments(spec_, dir);
-        CaseProcess p = CaseProcess::Start(options_.executable, args, dir / "stdout.txt", dir / "stderr.txt");
+        std::vector<std::string> args;
+        CaseProcess p = Launch(c, &args);
         running.push_back({c.index, std::move(args), std::move(p)});
         progressed = true;
       }

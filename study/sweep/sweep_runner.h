@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "spinner/study/sweep/case_outcome.h"
+#include "spinner/study/sweep/case_process.h"
 #include "spinner/study/sweep/sweep_spec.h"
 
 namespace spinner::study::sweep {
@@ -84,6 +85,8 @@ class SweepRunner {
   std::filesystem::path CaseDir(const SweepCase& c) const;
 
  private:
+  /// Starts case `c` in its folder; `args` receives its arguments.
+  CaseProcess Launch(const SweepCase& c, std::vector<std::string>* args) const;
   CaseOutcome RunBlocking(const SweepCase& c);
 
   SweepSpec spec_;

@@ -100,10 +100,10 @@ SweepTotals WriteSweepTables(const SweepSpec& spec, const std::vector<SweepCase>
     } else {
       ++totals.failed;
     }
-    for (std::size_t f = 0; f < nf; ++f) {
-      const std::string path = ExpandFigurePath(spec.figures[f].path, cases[i], spec);
-      rows[i].figures[f] = ReadJsonNumber(dir / "results.json", path).value_or(kNaN);
-    }
+    std::vector<std::string> paths;
+    for (const FigureSpec& f : spec.figures) paths.push_back(ExpandFigurePath(f.path, cases[i], spec));
+    const std::vector<std::optional<double>> values = ReadJsonNumbers(dir / "results.json", paths);
+    for (std::size_t f = 0; f < nf; ++f) rows[i].figures[f] = values[f].value_or(kNaN);
   }
 
   // --- swept keys -------------------------------------------------------------------------------
