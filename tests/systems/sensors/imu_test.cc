@@ -13,32 +13,13 @@
 #include "spinner/diagrams/simulator/simulator.h"
 #include "spinner/systems/primitives/vector_log.h"
 #include "spinner/systems/primitives/prescribed_spin.h"
+#include "tests/systems/sensors/imu_run.h"
 #include "tests/test_utilities/expect_message.h"
 
 namespace spinner::systems {
 namespace {
 
-/// Imu samples of a run: rows [gyro; accel] per sample at 200 Hz.
-std::vector<Eigen::Matrix<double, 6, 1>> RunImu(const ImuParams& ip, const PrescribedSpinParams& bp, double t_end) {
-  DiagramBuilder builder;
-  auto* body = builder.AddNamedSystem<PrescribedSpin>("body", bp);
-  auto* imu = builder.AddNamedSystem<Imu>("imu", ip);
-  VectorLogOptions log_options;
-  log_options.period = 1.0 / ip.rate_hz;
-  log_options.offset = 0.5 / ip.rate_hz;  // between samples: the held value
-  auto* log = builder.AddNamedSystem<VectorLog>("log", 6, log_options);
-  builder.Connect(body->get_pose_output_port(), imu->get_pose_input_port());
-  builder.Connect(body->get_velocity_output_port(), imu->get_velocity_input_port());
-  builder.Connect(body->get_acceleration_output_port(), imu->get_acceleration_input_port());
-  builder.Connect(imu->get_imu_output_port(), log->get_input_port(0));
-  auto diagram = builder.Build();
-  Simulator sim(*diagram);
-  sim.AdvanceTo(t_end);
-  const VectorLogRecord& rec = log->GetLog(diagram->GetSubsystemContext(*log, sim.get_context()));
-  std::vector<Eigen::Matrix<double, 6, 1>> out;
-  for (int k = 0; k < rec.num_samples(); ++k) out.emplace_back(rec.value(k));
-  return out;
-}
+using testing::RunImu;
 
 /// Overlapping Allan deviation of x at cluster size m.
 double AllanDeviation(const std::vector<double>& x, int m) {
