@@ -33,3 +33,6 @@ spinner_executable(NAME bench_sweep SOURCES bench_sweep.cc DEPS spinner_sweep be
 # OccupancyMap: a 20,000-point spinning frame into the 0.2 m rolling window; its queries.
 spinner_executable(NAME bench_occupancy_map SOURCES bench_occupancy_map.cc
   DEPS spinner_systems_mapping benchmark::benchmark)
+# The receding-horizon planner: one replan (A* + MINCO back end) in a mapped forest.
+spinner_executable(NAME bench_local_planner SOURCES bench_local_planner.cc
+  DEPS spinner_systems_planning spinner_systems_mapping benchmark::benchmark)

@@ -131,12 +131,6 @@ void OccupancyMap::SetOrigin(const VoxelKey& origin) {
   }
 }
 
-bool OccupancyMap::InWindow(const VoxelKey& k) const {
-  return static_cast<unsigned>(k.x - origin_.x) < static_cast<unsigned>(n_[0]) &&
-         static_cast<unsigned>(k.y - origin_.y) < static_cast<unsigned>(n_[1]) &&
-         static_cast<unsigned>(k.z - origin_.z) < static_cast<unsigned>(n_[2]);
-}
-
 Eigen::Vector3d OccupancyMap::CenterOf(const VoxelKey& k) const {
   const double res = params_.resolution_m;
   return Eigen::Vector3d((k.x + 0.5) * res, (k.y + 0.5) * res, (k.z + 0.5) * res);

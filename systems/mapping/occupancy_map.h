@@ -126,6 +126,14 @@ class OccupancyMap {
 
   State At(const Eigen::Vector3d& p_W) const;
   bool IsOccupiedInflated(const Eigen::Vector3d& p_W) const;
+  /// The same two queries by key (a planner's search works on keys): outside the window
+  /// unknown, and not inflated-occupied.
+  State At(const VoxelKey& k) const {
+    if (!InWindow(k)) return State::kUnknown;
+    const float L = log_odds_[Slot(k)];
+    return L >= occupied_threshold_f_ ? State::kOccupied : (L <= free_threshold_f_ ? State::kFree : State::kUnknown);
+  }
+  bool IsOccupiedInflated(const VoxelKey& k) const { return InWindow(k) && inflation_[Slot(k)] > 0; }
   double DistanceToNearestOccupied(const Eigen::Vector3d& p_W, double max_distance_m) const;
 
   /// Log-odds of key(p) (0 outside the window), for tests and diagnostics.
@@ -136,7 +144,11 @@ class OccupancyMap {
   const std::array<int, 3>& window_voxels() const { return n_; }
   const VoxelKey& window_origin() const { return origin_; }
   /// Whether key k is in the window.
-  bool InWindow(const VoxelKey& k) const;
+  bool InWindow(const VoxelKey& k) const {
+    return static_cast<unsigned>(k.x - origin_.x) < static_cast<unsigned>(n_[0]) &&
+           static_cast<unsigned>(k.y - origin_.y) < static_cast<unsigned>(n_[1]) &&
+           static_cast<unsigned>(k.z - origin_.z) < static_cast<unsigned>(n_[2]);
+  }
   /// The centre of voxel k in W.
   Eigen::Vector3d CenterOf(const VoxelKey& k) const;
   /// Every occupied voxel in the window (for tests and display; allocates).

@@ -9,6 +9,9 @@
 /// can preview past either end. Eval never allocates and never throws for a finite t; a NaN t
 /// throws std::invalid_argument.
 
+#include <cstdint>
+#include <memory>
+
 #include <Eigen/Core>
 
 namespace spinner::systems::planning {
@@ -29,6 +32,14 @@ class Trajectory {
   virtual double end_time() const = 0;
   /// The flat outputs at t (held at the ends as the file comment says).
   virtual FlatOutput Eval(double t) const = 0;
+};
+
+/// What a trajectory port carries (LocalPlanner -> TrajectorySource): an immutable trajectory,
+/// shared, and the count of trajectories its producer committed before it, so a reader can
+/// tell a new one from the one it read before. `trajectory` is null until the first.
+struct TrajectoryHandle {
+  std::shared_ptr<const Trajectory> trajectory;
+  std::uint64_t version = 0;
 };
 
 }  // namespace spinner::systems::planning

@@ -9,8 +9,13 @@
 ///                      |                  |---> horizon (abstract ReferenceHorizon):
 ///                      +------------------+       N + 1 points at t + k dt, k = 0..N
 /// @endcode
-/// No inputs and no state: both outputs are functions of the context time t alone
-/// (OutputDependence::kStateOnly), cached per context as any output. At t:
+/// No state. Without an input (the default) both outputs are functions of the context time t
+/// alone (OutputDependence::kStateOnly), cached per context as any output. With
+/// TrajectorySourceParams::trajectory_input, the block has an abstract input `trajectory`
+/// (TrajectoryHandle, trajectory.h) -- a planner's committed trajectory, which may change at
+/// any time -- and evaluates that one (the constructor's `trajectory` while the handle is
+/// null); its outputs then depend on the input. A planner that splices its trajectories
+/// (spliced_trajectory.h) makes the reference continuous across a change. At t:
 /// @code
 ///   reference = [p; v; a] of trajectory.Eval(t)
 ///   horizon.dt_s = dt
@@ -34,6 +39,8 @@ namespace spinner::systems::planning {
 struct TrajectorySourceParams {
   int horizon_steps = 20;      ///< N: the horizon has N + 1 points
   double horizon_dt_s = 0.05;  ///< dt between points
+  /// Declare the `trajectory` input (file comment).
+  bool trajectory_input = false;
 };
 
 class TrajectorySource final : public LeafSystem {
@@ -52,10 +59,14 @@ class TrajectorySource final : public LeafSystem {
 
   const OutputPort& get_reference_output_port() const { return get_output_port(0); }
   const OutputPort& get_horizon_output_port() const { return get_output_port(1); }
+  /// @throws std::logic_error without TrajectorySourceParams::trajectory_input.
+  const InputPort& get_trajectory_input_port() const;
 
  private:
   void CalcReference(const Context& context, Eigen::VectorXd* y) const;
   void CalcHorizon(const Context& context, ReferenceHorizon* horizon) const;
+  // The trajectory in force in `context`: the input's, or the constructor's.
+  const Trajectory& Active(const Context& context) const;
 
   std::shared_ptr<const Trajectory> trajectory_;
   vehicle::VehicleModel model_;
