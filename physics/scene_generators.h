@@ -19,11 +19,45 @@
 /// with a parapet on each side. Surfaces are single quads where possible, so
 /// the garage is a few thousand triangles.
 ///
+/// What a narrow vertical field of view misses overhead and across (all off by
+/// default): `beams` -- a beam (beam_width_m x beam_depth_m) under the ceiling
+/// across the whole width at every pillar line, stopping at the ramp's opening;
+/// `pipes` -- that many octagonal pipes along x, radius 0.1-0.2 m, their axes
+/// 0.2-0.5 m below the ceiling, at seeded y (moved off the pillar lines; those
+/// over the ramp start at its opening's east edge), passing through the beams as
+/// through their web openings; `blocked_aisle` -- panel vans (single boxes up to
+/// 1.85 m tall, so under the pipes and beams) parked across that aisle and in the
+/// bay of each of its two rows beside it (replacing their cars), at the bay
+/// nearest blocked_aisle_x_m that no pillar or the ramp takes: from the wall to the
+/// centre line no gap at flight height is wider than ~0.35 m, so a route must take
+/// the other aisle.
+///
 /// Forest. Uneven terrain z = TerrainHeight(x, y) (a sum of seeded plane
 /// waves, on a triangulated grid), and trees on a jittered grid at
 /// `density_trees_per_m2`: each a tapered octagonal trunk with a random lean,
 /// and a crown that is either an ellipsoid (broadleaf) or a cone (conifer),
 /// all sizes drawn from the ranges in the options.
+///
+/// Under the crowns (all off by default, so the default meshes are unchanged):
+/// `max_branches_per_tree` -- per tree a seeded count in [0, max] of low
+/// branches, each a tapered octagonal prism from a point of the trunk's axis at a
+/// height in [branch_height_min_m, branch_height_max_m] above the terrain at the
+/// tree's foot, outwards at a seeded azimuth, rising 5-25 deg, protruding
+/// branch_length_* beyond the trunk's surface, radius branch_radius_* (at most
+/// 0.8 of the trunk's there) tapering to 0.3 of it (mesh "branches"); `low_crowns`
+/// -- each crown's lowest point drawn per tree in [crown_base_min_m,
+/// min(crown_base_max_m, 0.6 height)] above the terrain at the foot, whatever the
+/// tree's height (by default crowns start at 0.2-0.6 of it), the cone or
+/// ellipsoid stretched from there to the tree's top, so crowns hang into flight
+/// altitude (a tree lower than crown_base_min_m / 0.6 keeps its crown);
+/// `bushes_per_m2` -- on their own jittered grid, low ellipsoids of radius
+/// 0.4-1.0 m and height 0.5-1.3 m, sunk 5 cm into the terrain at their centre
+/// (mesh "bushes"). The clearing keeps trunks (by their foot), branches and bushes
+/// (all of them) and lowered crowns out; a crown that lowering would bring into
+/// it keeps its default height (default crowns may overhang it, as before).
+/// Every tree draws its extra numbers from its own counter-based stream (its grid
+/// cell's), a fixed count of them whatever the options, so switching a feature
+/// changes nothing else.
 
 #include <cstdint>
 #include <vector>
@@ -31,6 +65,10 @@
 #include "spinner/physics/scene.h"
 
 namespace spinner::physics {
+
+/// The garage's two driving aisles: south (between the south wall's row and the
+/// middle rows, y < width / 2) and north.
+enum class GarageAisle { kNone, kSouth, kNorth };
 
 struct GarageOptions {
   double length_m = 40.0;           ///< x extent
@@ -48,6 +86,14 @@ struct GarageOptions {
   float wall_reflectivity = 0.45f;
   float pillar_reflectivity = 0.5f;
   std::uint64_t seed = 1;
+  bool beams = false;               ///< a beam under the ceiling at every pillar line
+  double beam_width_m = 0.3;        ///< along x
+  double beam_depth_m = 0.4;        ///< below the ceiling, in (0, ceiling_height_m / 2]
+  int pipes = 0;                    ///< pipes along x under the ceiling, in [0, 50]
+  GarageAisle blocked_aisle = GarageAisle::kNone;  ///< vans parked across it
+  double blocked_aisle_x_m = 20.0;  ///< where, in [0, length_m] (snapped to a free bay)
+  float beam_reflectivity = 0.4f;
+  float pipe_reflectivity = 0.55f;
 };
 
 struct ForestOptions {
@@ -72,9 +118,24 @@ struct ForestOptions {
   float trunk_reflectivity = 0.3f;
   float crown_reflectivity = 0.45f;
   std::uint64_t seed = 1;
+  int max_branches_per_tree = 0;        ///< low branches, in [0, 8] (0: none, no "branches" mesh)
+  double branch_height_min_m = 0.8;     ///< above the terrain at the tree's foot
+  double branch_height_max_m = 3.0;
+  double branch_length_min_m = 0.8;     ///< beyond the trunk's surface
+  double branch_length_max_m = 2.5;
+  double branch_radius_min_m = 0.03;    ///< at the trunk
+  double branch_radius_max_m = 0.08;
+  bool low_crowns = false;              ///< crown bases drawn per tree from crown_base_min_m up
+  double crown_base_min_m = 1.5;        ///< above the terrain at the tree's foot
+  double crown_base_max_m = 4.0;        ///< (at most 0.6 of the tree's height)
+  double bushes_per_m2 = 0.0;           ///< mean bushes per square metre, in [0, 1] (0: no "bushes" mesh)
+  float branch_reflectivity = 0.3f;
+  float bush_reflectivity = 0.4f;
 };
 
-/// The garage's meshes (floor, ceiling, walls, pillars, ramp, one per car).
+/// The garage's meshes (floor, ceiling, walls, pillars, ramp, one per car -- the
+/// blocking vans are cars too, "car_<n>" after the parked ones -- then "beams" and
+/// "pipes" if enabled).
 /// Throws std::invalid_argument naming the option if the options are not
 /// valid (non-positive sizes, occupancy outside [0, 1], a width too small
 /// for the layout).
@@ -84,7 +145,9 @@ Scene MakeGarage(const GarageOptions& options, BuildQuality quality = BuildQuali
 /// Floor area (m^2) of the garage, length * width.
 double GarageFloorArea(const GarageOptions& options);
 
-/// The forest's meshes: "terrain", "trunks", "crowns".
+/// The forest's meshes: "terrain", "trunks", "crowns", then "branches" if
+/// max_branches_per_tree > 0 and "bushes" if bushes_per_m2 > 0. Throws
+/// std::invalid_argument naming the option if the options are not valid.
 std::vector<TriangleMesh> MakeForestMeshes(const ForestOptions& options);
 Scene MakeForest(const ForestOptions& options, BuildQuality quality = BuildQuality::kMedium);
 /// The terrain height z (m) at (x, y): exact on the mesh's vertices, and the

@@ -12,4 +12,4 @@ spinner_test(NAME spinner_plant_test
        spinner_systems_primitives spinner_vehicle spinner_deps_sundials_simbody)
 
 # Scenes and the Embree ray caster.
-spinner_test(NAME scene_test SOURCES scene_test.cc DEPS spinner_physics)
+spinner_test(NAME scene_test SOURCES scene_test.cc scene_generators_test.cc DEPS spinner_physics)
