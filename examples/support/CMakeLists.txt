@@ -2,8 +2,9 @@
 # the flight configuration the flying studies share (flight_config.h) and the ranges of their keys
 # (spinner_config.h), a simulated flight and what it records (simulated_flight.h); per study: the
 # integrator study's problems and sweep, step-response metrics, the plate fit and spin-up, the
-# gust's recovery, the mission's world and outcome with the scene clearance judge and the forest
-# route, the FoV runs and metrics, the hardware flight's inner loop and log.
+# gust's recovery, the mission's world (its scene as a config section, mission_scene.h) and
+# outcome with the scene clearance judge and the forest route, the FoV runs and metrics, the
+# hardware flight's inner loop and log.
 spinner_library(NAME spinner_examples_support INTERNAL
   SOURCES
     flight_config.cc
@@ -11,6 +12,7 @@ spinner_library(NAME spinner_examples_support INTERNAL
     simulated_flight.cc
     recovery.cc
     mission.cc
+    mission_scene.cc
     plate_fit.cc
     spin_up.cc
     step_response.cc

@@ -9,6 +9,7 @@ spinner_test(NAME examples_support_test
     spin_up_test.cc
     scene_clearance_test.cc
     forest_route_test.cc
+    mission_scene_test.cc
     grid_planner_test.cc
     sphere_grid_test.cc
     fov_metrics_test.cc
