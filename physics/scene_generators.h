@@ -29,8 +29,8 @@
 /// 1.85 m tall, so under the pipes and beams) parked across that aisle and in the
 /// bay of each of its two rows beside it (replacing their cars), at the bay
 /// nearest blocked_aisle_x_m that no pillar or the ramp takes: from the wall to the
-/// centre line no gap at flight height is wider than ~0.35 m, so a route must take
-/// the other aisle.
+/// centre line the gaps at heights of 0.2-1.7 m are 0.3 m (at the wall and the
+/// centre line) and 0.2 m (between the vans), so a route must take the other aisle.
 ///
 /// Forest. Uneven terrain z = TerrainHeight(x, y) (a sum of seeded plane
 /// waves, on a triangulated grid), and trees on a jittered grid at
