@@ -384,7 +384,8 @@ TEST(SceneGeneratorsTest, ABlockedAisleIsClosedAtFlightHeight) {
       // From the wall to the centre line on the blocked side no gap is wider than 0.35 m at
       // 1.4 m (nor at 1.0 m, the other flight height of the tests); the other aisle is open.
       for (const double z : {1.0, 1.4}) {
-        const double blocked = south ? WidestGap(scene, x, 0.01, yc - 0.01, z) : WidestGap(scene, x, yc + 0.01, g.width_m - 0.01, z);
+        const double blocked = south ? WidestGap(scene, x, 0.01, yc - 0.01, z)
+                                     : WidestGap(scene, x, yc + 0.01, g.width_m - 0.01, z);
         EXPECT_LE(blocked, 0.35) << occupancy << " " << z;
         const double other = south ? WidestGap(scene, x, yc + 5.0, yc + 10.0, z) : WidestGap(scene, x, 5.0, 10.0, z);
         EXPECT_GT(other, 4.0) << occupancy << " " << z;
