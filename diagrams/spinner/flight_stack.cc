@@ -24,11 +24,23 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
                            const FlightStackParams& params) {
   if (builder == nullptr) throw std::invalid_argument("AddFlightStack: builder is null");
   FlightStack stack;
+  if (params.use_local_planner && !(params.use_onboard_map && params.estimator == FlightStackParams::Estimator::kLio)) {
+    throw std::invalid_argument("AddFlightStack: use_local_planner needs the onboard map (use_onboard_map, with kLio)");
+  }
   TrajectorySourceParams source_params;
   source_params.horizon_steps = params.nmpc.horizon_stages;
   source_params.horizon_dt_s = params.nmpc.stage_dt_s;
+  source_params.trajectory_input = params.use_local_planner;
+  if (params.use_local_planner) {
+    stack.planner = builder->AddNamedSystem<systems::planning::LocalPlanner>("planner", trajectory, params.local_planner);
+    stack.mission = builder->AddNamedSystem<systems::planning::WaypointMission>("mission", params.mission);
+  }
   stack.trajectory = builder->AddNamedSystem<TrajectorySource>("trajectory", std::move(trajectory),
                                                                params.model, source_params);
+  if (stack.planner != nullptr) {
+    builder->Connect(stack.planner->get_trajectory_output_port(), stack.trajectory->get_trajectory_input_port());
+    builder->Connect(stack.mission->get_goal_output_port(), stack.planner->get_goal_input_port());
+  }
   stack.nmpc = builder->AddNamedSystem<systems::Nmpc>("nmpc", params.model, params.nmpc);
   builder->Connect(stack.trajectory->get_horizon_output_port(),
                    stack.nmpc->get_reference_input_port());
@@ -45,6 +57,10 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
       stack.onboard_map = builder->AddNamedSystem<systems::mapping::OnboardMap>("onboard_map", params.onboard_map);
       builder->Connect(stack.lio->get_registered_frame_output_port(),
                        stack.onboard_map->get_registered_frame_input_port());
+      if (stack.planner != nullptr) {
+        builder->Connect(stack.onboard_map->get_map_output_port(), stack.planner->get_map_input_port());
+        builder->Connect(state_in->get_output_port(0), stack.mission->get_estimate_input_port());
+      }
     }
   } else {
     if (params.use_onboard_map) {

@@ -29,8 +29,18 @@
 /// positioning), the same for the simulated and the hardware vehicle.
 ///
 /// With kLio and use_onboard_map, an OnboardMap ("onboard_map") builds the vehicle's occupancy
-/// map from the LIO's registered frames (systems/mapping/onboard_map.h); nothing reads it yet
-/// (the planner will), so it changes nothing in the flight.
+/// map from the LIO's registered frames (systems/mapping/onboard_map.h).
+///
+/// With use_local_planner (it needs the onboard map), the stack flies a mission on its own map:
+/// @code
+///   estimate --> [WaypointMission "mission"] --goal--> [LocalPlanner "planner"] <--map-- [OnboardMap]
+///                                                          | trajectory (spliced)
+///                                                          v
+///                                                 [TrajectorySource "trajectory"] --horizon--> [Nmpc]
+/// @endcode
+/// The `trajectory` given to AddFlightStack is then the planner's initial one (a hover at the
+/// start); the source follows whatever the planner commits (systems/planning/local_planner.h).
+/// Nothing of the scene reaches the stack: the mission's waypoints are the only input.
 ///
 /// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"), "lio" (with kLio),
 /// "disturbance_observer" (or "no_disturbance"), and the fan-outs "state_in" and "rpm_in"
@@ -47,7 +57,9 @@
 #include "spinner/systems/controllers/thrust_to_rpm.h"
 #include "spinner/systems/estimators/lidar_inertial_odometry.h"
 #include "spinner/systems/mapping/onboard_map.h"
+#include "spinner/systems/planning/local_planner.h"
 #include "spinner/systems/planning/trajectory.h"
+#include "spinner/systems/planning/waypoint_mission.h"
 #include "spinner/systems/planning/trajectory_source.h"
 #include "spinner/vehicle/vehicle_model.h"
 
@@ -71,6 +83,11 @@ struct FlightStackParams {
   /// std::invalid_argument if it is asked for with kExternal).
   bool use_onboard_map = false;
   systems::mapping::OnboardMapParams onboard_map;
+  /// With the onboard map: the receding-horizon planner and the mission's waypoints (file
+  /// comment; AddFlightStack throws std::invalid_argument without the map).
+  bool use_local_planner = false;
+  systems::planning::LocalPlannerParams local_planner;
+  systems::planning::WaypointMissionParams mission;
 };
 
 /// `gains` (rates, weights, filters, estimator) flying on `model`, with the NMPC model's yaw
@@ -88,6 +105,8 @@ struct FlightStack {
   systems::DisturbanceObserver* disturbance = nullptr;  ///< null without the observer
   systems::estimators::LidarInertialOdometry* lio = nullptr;  ///< null with kExternal
   systems::mapping::OnboardMap* onboard_map = nullptr;        ///< null without use_onboard_map
+  systems::planning::LocalPlanner* planner = nullptr;         ///< null without use_local_planner
+  systems::planning::WaypointMission* mission = nullptr;      ///< null without use_local_planner
   // Where the vehicle connects.
   const systems::InputPort* state = nullptr;     ///< [13] p, q_WB, v_W, w_B (null with kLio)
   const systems::InputPort* lidar_imu = nullptr;    ///< [7] t, gyro, accel of the LiDAR's IMU (kLio)

@@ -75,6 +75,19 @@ onboard_map:                             # systems/mapping/onboard_map.h, with e
   resolution_m: 0.2
   window_size_m: [40.0, 40.0, 10.0]      # the rolling window around the vehicle
   inflation_radius_m: 0.35               # the vehicle's radius (0.25 m) and a margin
+planner:                                 # systems/planning/local_planner.h: when a mission plans on the map
+  horizon_m: 10.0                        # the local goal's distance
+  replan_period_s: 0.1                   # >= 10 Hz, and at once when new occupancy hits the plan
+  latency_s: 0.05                        # a plan takes effect this long after its trigger
+  cruise_velocity_m_s: 1.5
+  max_velocity_m_s: 2.0
+  max_acceleration_m_s2: 3.0
+  max_tilt_deg: 35.0
+  vertical_band_m: 1.0                   # the search's height margin around start and goal
+  heuristic_weight: 1.5                  # weighted A*
+  clearance_cost: 1.0                    # extra step cost near the inflated occupancy
+  brake_deceleration_m_s2: 2.5
+  acceptance_radius_m: 1.5               # a waypoint counts as passed this close (the estimate)
 lio_scene:                               # for studies without a scene (spinner-track, -gust)
   name: garage                           # physics/scene_generators.h, default options
   origin_m: [26.0, 7.5, 0.0]             # the study's origin in the garage (an aisle's middle)
@@ -289,6 +302,27 @@ diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
       Rethrow(c, "onboard_map", e);
     }
   }
+  systems::planning::LocalPlannerParams& lp = gains.local_planner;
+  lp.horizon_m = c.GetDouble("planner.horizon_m");
+  lp.replan_period_s = c.GetDouble("planner.replan_period_s");
+  lp.latency_s = c.GetDouble("planner.latency_s");
+  lp.trajectory.cruise_velocity_m_s = c.GetDouble("planner.cruise_velocity_m_s");
+  lp.trajectory.max_velocity_m_s = c.GetDouble("planner.max_velocity_m_s");
+  lp.trajectory.max_acceleration_m_s2 = c.GetDouble("planner.max_acceleration_m_s2");
+  lp.trajectory.max_tilt_deg = c.GetDouble("planner.max_tilt_deg");
+  lp.trajectory.gravity_m_s2 = plant.gravity_m_s2;
+  lp.trajectory.start_escape_radius_m = lp.search.start_escape_radius_m;
+  lp.search.vertical_band_m = c.GetDouble("planner.vertical_band_m");
+  lp.search.heuristic_weight = c.GetDouble("planner.heuristic_weight");
+  lp.search.clearance_cost = c.GetDouble("planner.clearance_cost");
+  lp.brake_deceleration_m_s2 = c.GetDouble("planner.brake_deceleration_m_s2");
+  gains.mission.acceptance_radius_m = c.GetDouble("planner.acceptance_radius_m");
+  try {
+    lp.Validate();
+  } catch (const std::invalid_argument& e) {
+    Rethrow(c, "planner", e);
+  }
+  if (!(gains.mission.acceptance_radius_m > 0)) c.ThrowInvalid("planner.acceptance_radius_m", "must be positive");
   const double spin = c.GetDouble("controller.nmpc.model_spin_rate_rad_s");
   if (!(spin > 0.0)) c.ThrowInvalid("controller.nmpc.model_spin_rate_rad_s", "must be positive");
   diagrams::FlightStackParams p =

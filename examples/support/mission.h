@@ -65,6 +65,25 @@ MissionOutcome EvaluateMission(const FlightTrace& trace, const systems::planning
                                const Eigen::Matrix3Xd& waypoints, const physics::Scene& scene,
                                double tolerance_m);
 
+/// A mission the vehicle planned itself (the onboard planner), judged from the trace alone:
+/// there is no trajectory given in advance, so
+///   reached         the true position came within tolerance_m of the last goal; reached_time_s
+///                   the first sample where it did (or the trace's end)
+///   path_length_m   the true path's length from the first sample to reached_time_s
+///   duration_s      reached_time_s - the first sample's time
+///   truncated       the flight ended without reaching it (the timeout)
+///   waypoint_miss_m the closest approach to each goal; complete = reached
+///   collision       min clearance (exact, SceneClearance) < vehicle_radius_m at any sample
+///   max_tracking_error_m  over every sample; the rest as EvaluateMission.
+struct PlannedMissionOutcome {
+  MissionOutcome mission;
+  bool reached = false, collision = false;
+  double reached_time_s = 0.0;
+};
+PlannedMissionOutcome EvaluatePlannedMission(const FlightTrace& trace, const Eigen::Matrix3Xd& goals,
+                                             const physics::Scene& scene, double tolerance_m,
+                                             double vehicle_radius_m);
+
 /// The flight's files and figures, `tag` in every name: trajectories<tag>.csv (t, the
 /// reference, estimated and true positions, both errors, the clearance, the LIO's matched points
 /// and residual, the yaw rate) with its figure estimation_error<tag>.png; top_view<tag>.csv, the

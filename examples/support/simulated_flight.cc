@@ -141,6 +141,9 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
   estimate_context_ = &diagram_->GetSubsystemContext(stack_.estimate->get_system(), root);
   if (stack_.lio != nullptr) lio_context_ = &diagram_->GetSubsystemContext(*stack_.lio, root);
   if (stack_.onboard_map != nullptr) map_context_ = &diagram_->GetSubsystemContext(*stack_.onboard_map, root);
+  source_context_ = &diagram_->GetSubsystemContext(*stack_.trajectory, root);
+  if (stack_.planner != nullptr) planner_context_ = &diagram_->GetSubsystemContext(*stack_.planner, root);
+  if (stack_.mission != nullptr) mission_context_ = &diagram_->GetSubsystemContext(*stack_.mission, root);
   bar_ = std::make_unique<study::ProgressBar>(setup.progress.label, setup.progress.end_time_s,
                                               setup.progress.enabled);
   simulator_->set_monitor([this](const systems::Context& c) { OnStep(c); });
@@ -188,7 +191,8 @@ void SimulatedFlight::Record() {
   const double t = simulator_->get_context().get_time();
   const physics::SpinnerState x = TrueState();
   const Eigen::VectorXd& est = stack_.estimate->Eval(*estimate_context_);
-  const Eigen::Vector3d ref = trajectory_->Eval(t).position;
+  // The reference the stack follows (the planner's, when it plans), from the source's port.
+  const Eigen::Vector3d ref = stack_.trajectory->get_reference_output_port().Eval(*source_context_).head<3>();
   const Eigen::Matrix3d R = x.q_WB.normalized().toRotationMatrix();
   FlightTrace& f = trace_;
   f.t.push_back(t);
@@ -209,7 +213,7 @@ void SimulatedFlight::Record() {
   }
 }
 
-void SimulatedFlight::FlySampled(double end_s, double sample_s) {
+void SimulatedFlight::FlySampled(double end_s, double sample_s, const std::function<bool()>& done) {
   const double start = simulator_->get_context().get_time();
   Record();
   for (int k = 1;; ++k) {
@@ -217,9 +221,24 @@ void SimulatedFlight::FlySampled(double end_s, double sample_s) {
     if (t > start) {
       AdvanceTo(t);
       Record();
+      if (done && done()) break;
     }
     if (t >= end_s) break;
   }
+}
+
+const std::vector<double>* SimulatedFlight::plan_ms() const {
+  return planner_context_ != nullptr ? &stack_.planner->plan_ms(*planner_context_) : nullptr;
+}
+
+Eigen::VectorXd SimulatedFlight::PlannerStatusNow() const {
+  if (planner_context_ == nullptr) return Eigen::VectorXd();
+  return stack_.planner->get_status_output_port().Eval(*planner_context_);
+}
+
+Eigen::VectorXd SimulatedFlight::MissionStatusNow() const {
+  if (mission_context_ == nullptr) return Eigen::VectorXd();
+  return stack_.mission->get_status_output_port().Eval(*mission_context_);
 }
 
 void SimulatedFlight::Finish() {

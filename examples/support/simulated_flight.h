@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
@@ -122,8 +123,9 @@ class SimulatedFlight {
   /// Appends the current instant to trace().
   void Record();
   /// Record() at the start, then AdvanceTo and Record() at every multiple of sample_s after it
-  /// up to end_s, which is always the last sample.
-  void FlySampled(double end_s, double sample_s);
+  /// up to end_s, which is always the last sample -- or, with `done`, up to the first sample
+  /// after which done() is true.
+  void FlySampled(double end_s, double sample_s, const std::function<bool()>& done = nullptr);
   /// Ends the progress bar; the wall time stops here.
   void Finish();
 
@@ -137,6 +139,12 @@ class SimulatedFlight {
   const std::vector<double>& map_insert_ms() const { return map_ms_; }
   /// The onboard map now (null without it, FlightStackParams::use_onboard_map).
   const systems::mapping::OccupancyMap* onboard_map() const;
+  /// With the local planner (FlightStackParams::use_local_planner): the wall time of every
+  /// plan it attempted, ms (null without it); its status (LocalPlannerStatusIndex) and the
+  /// mission's (WaypointMissionStatusIndex) now (empty without them).
+  const std::vector<double>* plan_ms() const;
+  Eigen::VectorXd PlannerStatusNow() const;
+  Eigen::VectorXd MissionStatusNow() const;
 
   /// The true state now.
   physics::SpinnerState TrueState() const;
@@ -168,6 +176,9 @@ class SimulatedFlight {
   const systems::Context* estimate_context_ = nullptr;
   const systems::Context* lio_context_ = nullptr;
   const systems::Context* map_context_ = nullptr;
+  const systems::Context* planner_context_ = nullptr;
+  const systems::Context* source_context_ = nullptr;
+  const systems::Context* mission_context_ = nullptr;
   std::unique_ptr<study::ProgressBar> bar_;
   double trim_yaw_rate_ = 0.0;
   double last_solves_ = 0.0, last_frames_ = 0.0, last_map_frames_ = 0.0;

@@ -94,6 +94,18 @@ void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
   a->Check("onboard_map.resolution_m", Between(0.02, 5.0));
   a->Check("onboard_map.window_size_m", Between(1.0, 500.0), Exactly(3));
   a->Check("onboard_map.inflation_radius_m", NonNegative(3.0));
+  a->Check("planner.horizon_m", Positive(100.0));
+  a->Check("planner.replan_period_s", Positive(10.0));
+  a->Check("planner.latency_s", NonNegative(5.0));
+  a->Check("planner.cruise_velocity_m_s", Positive(20.0));
+  a->Check("planner.max_velocity_m_s", Positive(30.0));
+  a->Check("planner.max_acceleration_m_s2", Positive(30.0));
+  a->Check("planner.max_tilt_deg", Between(1.0, 80.0));
+  a->Check("planner.vertical_band_m", NonNegative(10.0));
+  a->Check("planner.heuristic_weight", Between(1.0, 10.0));
+  a->Check("planner.clearance_cost", NonNegative(100.0));
+  a->Check("planner.brake_deceleration_m_s2", Positive(30.0));
+  a->Check("planner.acceptance_radius_m", Positive(50.0));
   a->Check("lio.max_iterations", Between(1, 100));
   a->Check("lio.num_neighbors", Between(3, 100));
   a->Check("lio.max_neighbor_distance_m", Positive(100.0));

@@ -29,6 +29,7 @@ WaypointMission::WaypointMission(const WaypointMissionParams& params) : params_(
     throw std::invalid_argument("WaypointMission: parameter update_offset_s must be >= 0 and finite");
   }
   DeclareVectorInputPort("estimate", 13);
+  if (!std::isfinite(params.start_time_s)) throw std::invalid_argument("WaypointMission: parameter start_time_s must be finite");
   DeclareVectorOutputPort("goal", 4, &WaypointMission::CalcGoal, OutputDependence::kStateOnly);
   DeclareVectorOutputPort("status", kMissionStatusSize, &WaypointMission::CalcStatus, OutputDependence::kStateOnly);
   Eigen::VectorXd x0 = Eigen::VectorXd::Zero(kMissionStatusSize);
@@ -39,7 +40,7 @@ WaypointMission::WaypointMission(const WaypointMissionParams& params) : params_(
 
 void WaypointMission::Update(const Context& context, DiscreteValues* next) const {
   const Eigen::Vector3d p = get_input_port(0).Eval(context).head<3>();
-  if (!p.allFinite()) return;  // no estimate yet: stay
+  if (!p.allFinite() || context.get_time() < params_.start_time_s) return;  // not begun, or no estimate yet
   Eigen::VectorXd& x = next->get_mutable_vector(0);
   const int last = static_cast<int>(params_.waypoints.cols()) - 1;
   int index = static_cast<int>(x[kMissionIndex]);
@@ -51,6 +52,10 @@ void WaypointMission::Update(const Context& context, DiscreteValues* next) const
 }
 
 void WaypointMission::CalcGoal(const Context& context, Eigen::VectorXd* y) const {
+  if (context.get_time() < params_.start_time_s) {
+    y->setConstant(NAN);
+    return;
+  }
   const int index = static_cast<int>(context.get_discrete_state(0)[kMissionIndex]);
   y->head<3>() = params_.waypoints.col(index);
   (*y)[3] = index == params_.waypoints.cols() - 1 ? 1.0 : 0.0;

@@ -13,7 +13,8 @@
 /// position is within acceptance_radius_m of the current one (the planner then turns towards
 /// the next before it slows down for this one), and marks the mission reached once it is within
 /// final_tolerance_m of the last. The mission is the vehicle's own: it reads the estimate,
-/// never the truth. Outputs depend on state only.
+/// never the truth. Before start_time_s the goal is NaN (the mission has not begun). Outputs
+/// depend on state only.
 
 #include <Eigen/Core>
 
@@ -27,6 +28,9 @@ struct WaypointMissionParams {
   double final_tolerance_m = 0.3;      ///< > 0
   double update_rate_hz = 20.0;        ///< > 0
   double update_offset_s = 0.001;      ///< >= 0
+  /// Before this time the goal is NaN (no goal: the planner holds the start), e.g. while the
+  /// LIO and the map settle after take-off.
+  double start_time_s = 0.0;
 };
 
 enum WaypointMissionStatusIndex { kMissionIndex = 0, kMissionWaypoints, kMissionReached, kMissionStatusSize };

@@ -1,7 +1,8 @@
-// Runs a short spinner-navigate in the garage as a user would: the CI guard on the estimator in
-// the loop (a short garage segment with the estimator in the loop stays under an ATE
-// bound). The first 15 s of the mission (2 s of hover, then ~10 m along the south aisle at up
-// to 0.8 m/s), flown on the LIO with nothing from the truth but the start pose.
+// Runs spinner-navigate as a user would. A short mission on a seeded forest: the vehicle plans
+// on its own map (the onboard planner) from the clearing to a goal 15 m east, and must reach it
+// without a collision on the LIO. And the CI guard on the estimator in the loop: the oracle's
+// garage route (the first 15 s: 2 s of hover, then ~10 m along the south aisle at up to
+// 0.8 m/s), flown on the LIO with nothing from the truth but the start pose.
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,12 +20,42 @@ int RunStudy(const std::string& args, const std::filesystem::path& log) {
 }
 using ::spinner::testing::ReadFile;
 
+TEST(NavigateExampleTest, AShortForestMissionOnItsOwnMapReachesItsGoalWithoutCollision) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-forest";
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  ASSERT_EQ(RunStudy("--set scene.name=forest --set scene.seed=3 --set mission.forest_goals_xy_m=[20,30] "
+                     "--set mission.timeout_s=40 --out " + out.string(), out / "log.txt"),
+            0)
+      << ReadFile(out / "log.txt");
+  std::ifstream in(out / "results.json");
+  const auto r = nlohmann::json::parse(in);
+  EXPECT_EQ(r.at("mission_planner").get<std::string>(), "onboard");
+  EXPECT_EQ(r.at("estimator").get<std::string>(), "lio");
+  EXPECT_TRUE(r.at("reached").get<bool>()) << ReadFile(out / "log.txt");
+  EXPECT_FALSE(r.at("collision").get<bool>());
+  EXPECT_TRUE(r.at("success").get<bool>());
+  // Bounds at about twice (half, for what must stay high) the measured figures. This run
+  // (seed 1, forest seed 3) measured: reached in 12.7 s (2 s of hover included) over 14.4 m,
+  // min clearance 0.41 m, ATE 0.0062 m, 43 plans, 1 failure, no braking stop.
+  EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.2);
+  EXPECT_LT(r.at("ate_rmse_m").get<double>(), 0.013);
+  EXPECT_GT(r.at("planner").at("replans").get<double>(), 21.0);
+  EXPECT_LT(r.at("duration_s").get<double>(), 25.0);
+  EXPECT_LT(r.at("path_length_m").get<double>(), 29.0);  // the goal is ~15 m away
+  EXPECT_EQ(r.at("goals").at("mission_complete").get<bool>(), true);
+  EXPECT_EQ(r.at("goals").at("no_collision").get<bool>(), true);
+  EXPECT_EQ(r.at("nmpc_failures").get<double>(), 0.0);
+}
+
 TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-test";
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
-  // With the onboard map on: it reads the LIO's frames and changes nothing in the flight.
-  ASSERT_EQ(RunStudy("--set mission.max_time_s=15 --set onboard_map.enabled=true --out " + out.string(),
+  // The oracle's route, with the onboard map on: it reads the LIO's frames and changes nothing
+  // in the flight.
+  ASSERT_EQ(RunStudy("--set mission.planner=oracle --set mission.max_time_s=15 --set onboard_map.enabled=true --out " +
+                         out.string(),
                      out / "log.txt"),
             0)
       << ReadFile(out / "log.txt");
@@ -69,7 +100,8 @@ TEST(NavigateExampleTest, AShortRunReportsNoDriftAndAssessesNoGoal) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-short";
   std::filesystem::remove_all(out);
   std::filesystem::create_directories(out);
-  ASSERT_EQ(RunStudy("--set mission.max_time_s=1 --out " + out.string(), out / "log.txt"), 0)
+  ASSERT_EQ(RunStudy("--set mission.planner=oracle --set mission.max_time_s=1 --out " + out.string(), out / "log.txt"),
+            0)
       << ReadFile(out / "log.txt");
   std::ifstream in(out / "results.json");
   const auto r = nlohmann::json::parse(in);
@@ -84,14 +116,18 @@ TEST(NavigateExampleTest, AShortRunReportsNoDriftAndAssessesNoGoal) {
 TEST(NavigateExampleTest, ABadSceneOrEstimatorIsNamedAndExitsWithStatusTwo) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-bad";
   std::filesystem::create_directories(out);
-  EXPECT_EQ(RunStudy("--set scene=moon --out " + out.string(), out / "log.txt"), 2);
-  EXPECT_NE(ReadFile(out / "log.txt").find("scene"), std::string::npos) << ReadFile(out / "log.txt");
+  EXPECT_EQ(RunStudy("--set scene.name=moon --out " + out.string(), out / "log.txt"), 2);
+  EXPECT_NE(ReadFile(out / "log.txt").find("scene.name"), std::string::npos) << ReadFile(out / "log.txt");
+  // The onboard planner plans on the LIO's map: on the state feed it is an error naming the key.
+  EXPECT_EQ(RunStudy("--set estimator=state_sensor --out " + out.string(), out / "log.txt"), 2);
+  EXPECT_NE(ReadFile(out / "log.txt").find("mission.planner"), std::string::npos) << ReadFile(out / "log.txt");
   EXPECT_EQ(RunStudy("--set estimator=gps --out " + out.string(), out / "log.txt"), 2);
   EXPECT_NE(ReadFile(out / "log.txt").find("estimator"), std::string::npos) << ReadFile(out / "log.txt");
   EXPECT_EQ(RunStudy("--set lio.point_sigma_m=-1 --out " + out.string(), out / "log.txt"), 2);
   EXPECT_NE(ReadFile(out / "log.txt").find("lio.point_sigma_m"), std::string::npos) << ReadFile(out / "log.txt");
   // The onboard map is built from the LIO's frames: on the state feed it is an error naming the key.
-  EXPECT_EQ(RunStudy("--set estimator=state_sensor --set onboard_map.enabled=true --out " + out.string(),
+  EXPECT_EQ(RunStudy("--set estimator=state_sensor --set mission.planner=oracle --set onboard_map.enabled=true --out " +
+                         out.string(),
                      out / "log.txt"),
             2);
   EXPECT_NE(ReadFile(out / "log.txt").find("onboard_map.enabled"), std::string::npos) << ReadFile(out / "log.txt");
