@@ -38,7 +38,15 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
   stack.estimate = &state_in->get_output_port(0);
   if (params.estimator == FlightStackParams::Estimator::kLio) {
     stack.lio = builder->AddNamedSystem<systems::estimators::LidarInertialOdometry>("lio", params.lio);
-    builder->Connect(stack.lio->get_state_output_port(), state_in->get_input_port(0));
+    if (params.lidar_despun) {
+      // The LIO rides on the de-spun platform: its estimate is P's, the controllers fly B.
+      stack.platform_to_body = builder->AddNamedSystem<systems::estimators::PlatformToBody>("platform_to_body");
+      builder->Connect(stack.lio->get_state_output_port(), stack.platform_to_body->get_platform_state_input_port());
+      builder->Connect(stack.platform_to_body->get_state_output_port(), state_in->get_input_port(0));
+      stack.lidar_encoder = &stack.platform_to_body->get_encoder_input_port();
+    } else {
+      builder->Connect(stack.lio->get_state_output_port(), state_in->get_input_port(0));
+    }
     stack.lidar_imu = &stack.lio->get_imu_input_port();
     stack.point_cloud = &stack.lio->get_point_cloud_input_port();
     if (params.use_onboard_map) {
@@ -49,6 +57,9 @@ FlightStack AddFlightStack(systems::DiagramBuilder* builder,
   } else {
     if (params.use_onboard_map) {
       throw std::invalid_argument("AddFlightStack: use_onboard_map needs the stack's own LIO (estimator kLio)");
+    }
+    if (params.lidar_despun) {
+      throw std::invalid_argument("AddFlightStack: lidar_despun needs the stack's own LIO (estimator kLio)");
     }
     stack.state = &state_in->get_input_port(0);
   }

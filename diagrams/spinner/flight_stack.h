@@ -28,15 +28,31 @@
 /// on `estimate`. This is the paper's configuration (FAST-LIVO2 on board, no external
 /// positioning), the same for the simulated and the hardware vehicle.
 ///
+/// With kLio and lidar_despun (the Mid-360 on a platform P counter-rotated against the spin,
+/// SimulatedVehicleParams::lidar_despun), the LIO estimates P, not B: its mounts are X_PI and
+/// X_IL (the same values as on B), its initial_state is P's state at the start (psi = 0: P's
+/// pose is B's, its rate B's without the spin). A PlatformToBody ("platform_to_body",
+/// systems/estimators/platform_to_body.h) turns that estimate into B's with the platform's
+/// encoder (psi, psi') on the stack's `lidar_encoder` input, and feeds state_in:
+/// @code
+///   lidar_imu, point_cloud --> [lio] --P's state--> [platform_to_body] --B's state--> state_in (estimate)
+///   lidar_encoder [2] (psi, psi') ----------------------^
+/// @endcode
+/// The estimate then also reads lidar_encoder (direct feedthrough through platform_to_body);
+/// the vehicle's encoder depends on the plant's pose and velocity only, so the loop stays free
+/// of algebraic loops. registered_frame is unchanged (its points are in W either way).
+/// lidar_despun without kLio throws std::invalid_argument.
+///
 /// With kLio and use_onboard_map, an OnboardMap ("onboard_map") builds the vehicle's occupancy
 /// map from the LIO's registered frames (systems/mapping/onboard_map.h); nothing reads it yet
 /// (the planner will), so it changes nothing in the flight.
 ///
 /// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"), "lio" (with kLio),
-/// "disturbance_observer" (or "no_disturbance"), and the fan-outs "state_in" and "rpm_in"
+/// "platform_to_body" (with lidar_despun), "disturbance_observer" (or "no_disturbance"), and the fan-outs "state_in" and "rpm_in"
 /// (PassThroughs, so that the stack has one input per signal). Every output of the stack
-/// depends on discrete state only, so closing the loop through a plant whose outputs have no
-/// feedthrough makes no algebraic loop.
+/// depends on discrete state only (but `estimate` with lidar_despun, which also reads
+/// lidar_encoder), so closing the loop through a plant whose outputs have no feedthrough makes
+/// no algebraic loop.
 
 #include <memory>
 
@@ -46,6 +62,7 @@
 #include "spinner/systems/controllers/nmpc.h"
 #include "spinner/systems/controllers/thrust_to_rpm.h"
 #include "spinner/systems/estimators/lidar_inertial_odometry.h"
+#include "spinner/systems/estimators/platform_to_body.h"
 #include "spinner/systems/mapping/onboard_map.h"
 #include "spinner/systems/planning/trajectory.h"
 #include "spinner/systems/planning/trajectory_source.h"
@@ -67,6 +84,9 @@ struct FlightStackParams {
   enum class Estimator { kExternal, kLio };
   Estimator estimator = Estimator::kExternal;
   systems::estimators::LidarInertialOdometryParams lio;
+  /// With kLio: the LiDAR is de-spun, the LIO estimates its platform (the file comment); the
+  /// stack gets a lidar_encoder input (AddFlightStack throws std::invalid_argument with kExternal).
+  bool lidar_despun = false;
   /// With kLio: the onboard occupancy map on the LIO's frames (AddFlightStack throws
   /// std::invalid_argument if it is asked for with kExternal).
   bool use_onboard_map = false;
@@ -88,10 +108,12 @@ struct FlightStack {
   systems::DisturbanceObserver* disturbance = nullptr;  ///< null without the observer
   systems::estimators::LidarInertialOdometry* lio = nullptr;  ///< null with kExternal
   systems::mapping::OnboardMap* onboard_map = nullptr;        ///< null without use_onboard_map
+  systems::estimators::PlatformToBody* platform_to_body = nullptr;  ///< null without lidar_despun
   // Where the vehicle connects.
   const systems::InputPort* state = nullptr;     ///< [13] p, q_WB, v_W, w_B (null with kLio)
   const systems::InputPort* lidar_imu = nullptr;    ///< [7] t, gyro, accel of the LiDAR's IMU (kLio)
   const systems::InputPort* point_cloud = nullptr;  ///< PointCloud frames (kLio)
+  const systems::InputPort* lidar_encoder = nullptr;  ///< [2] psi, psi' of the LiDAR's platform (lidar_despun)
   const systems::OutputPort* estimate = nullptr;    ///< [13] the state the controllers use
   const systems::InputPort* gyro = nullptr;      ///< [3] rad/s, B (null without INDI)
   const systems::InputPort* rpm_meas = nullptr;  ///< [3] rev/min (null without INDI and observer)

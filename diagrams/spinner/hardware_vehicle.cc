@@ -33,6 +33,10 @@ void ConnectFlightStack(systems::DiagramBuilder* builder, const HardwareVehicle&
         "ConnectFlightStack: the flight stack expects an external state, which the hardware vehicle does not "
         "provide; fly it with its own estimator (FlightStackParams::Estimator::kLio)");
   }
+  if (stack.lidar_encoder != nullptr) {
+    throw std::invalid_argument("ConnectFlightStack: the flight stack expects a de-spun LiDAR (lidar_despun), which "
+                                "the hardware vehicle does not have (no platform, no encoder)");
+  }
   if (stack.lio != nullptr) {
     if (vehicle.points == nullptr) {
       throw std::invalid_argument("ConnectFlightStack: the flight stack estimates with LIO but the hardware "

@@ -70,7 +70,8 @@ HardwareVehicle AddHardwareVehicle(systems::DiagramBuilder* builder, const Hardw
 /// Connects the stack's inputs to the vehicle's sources, its rpm_cmd to the motor sink and its
 /// estimate to the odometry sink.
 /// Throws std::invalid_argument if the stack estimates with LIO and the vehicle has no Livox
-/// blocks, or the stack expects an external state (not available from this vehicle).
+/// blocks, or the stack expects an external state or a de-spun LiDAR's encoder (neither
+/// available from this vehicle).
 void ConnectFlightStack(systems::DiagramBuilder* builder, const HardwareVehicle& vehicle, const FlightStack& stack);
 
 }  // namespace spinner::diagrams

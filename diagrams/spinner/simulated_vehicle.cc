@@ -14,6 +14,13 @@ systems::ImuParams SimulatedVehicleParams::BodyImuParams() {
 SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
                                      const SimulatedVehicleParams& params) {
   if (builder == nullptr) throw std::invalid_argument("AddSimulatedVehicle: builder is null");
+  if (params.lidar_despun && params.scene == nullptr) {
+    throw std::invalid_argument("AddSimulatedVehicle: lidar_despun needs the LiDAR (SimulatedVehicleParams::scene is null)");
+  }
+  if (params.lidar_despun && params.lidar.self_returns.enabled) {
+    throw std::invalid_argument("AddSimulatedVehicle: lidar_despun excludes lidar.self_returns (the arms and rotors "
+                                "would turn about the de-spun sensor, which the self-return model does not do)");
+  }
   SimulatedVehicle v;
   v.plant = builder->AddNamedSystem<physics::SpinnerPlant>("plant", params.vehicle);
   v.wind = builder->AddNamedSystem<physics::WindField>("wind", params.wind, params.seed * 4 + 0);
@@ -61,10 +68,23 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
     lidar_imu.seed = params.seed * 4 + (2ull << 40);
     lidar_imu.gravity_W = imu.gravity_W;
     v.lidar_imu = builder->AddNamedSystem<systems::Imu>("lidar_imu", lidar_imu);
-    builder->Connect(v.plant->get_pose_output_port(), v.lidar->get_pose_input_port());
-    builder->Connect(v.plant->get_pose_output_port(), v.lidar_imu->get_pose_input_port());
-    builder->Connect(v.plant->get_velocity_output_port(), v.lidar_imu->get_velocity_input_port());
-    builder->Connect(v.plant->get_acceleration_output_port(), v.lidar_imu->get_acceleration_input_port());
+    // The frame both ride on: B, or the de-spun platform P (same origin, same mounts).
+    const systems::OutputPort* pose = &v.plant->get_pose_output_port();
+    const systems::OutputPort* velocity = &v.plant->get_velocity_output_port();
+    const systems::OutputPort* acceleration = &v.plant->get_acceleration_output_port();
+    if (params.lidar_despun) {
+      v.lidar_platform = builder->AddNamedSystem<systems::DespunPlatform>("lidar_platform");
+      builder->Connect(*pose, v.lidar_platform->get_pose_input_port());
+      builder->Connect(*velocity, v.lidar_platform->get_velocity_input_port());
+      builder->Connect(*acceleration, v.lidar_platform->get_acceleration_input_port());
+      pose = &v.lidar_platform->get_pose_output_port();
+      velocity = &v.lidar_platform->get_velocity_output_port();
+      acceleration = &v.lidar_platform->get_acceleration_output_port();
+    }
+    builder->Connect(*pose, v.lidar->get_pose_input_port());
+    builder->Connect(*pose, v.lidar_imu->get_pose_input_port());
+    builder->Connect(*velocity, v.lidar_imu->get_velocity_input_port());
+    builder->Connect(*acceleration, v.lidar_imu->get_acceleration_input_port());
     if (v.lidar_imu->has_rotor_speed_input_port()) {
       builder->Connect(v.plant->get_rotor_rpm_output_port(), v.lidar_imu->get_rotor_speed_input_port());
     }
@@ -95,6 +115,16 @@ void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle
     }
     builder->Connect(vehicle.lidar->get_point_cloud_output_port(), *stack.point_cloud);
     builder->Connect(vehicle.lidar_imu->get_imu_stamped_output_port(), *stack.lidar_imu);
+    if (stack.lidar_encoder != nullptr) {
+      if (vehicle.lidar_platform == nullptr) {
+        throw std::invalid_argument("ConnectFlightStack: the flight stack expects a de-spun LiDAR (lidar_despun) but "
+                                    "the vehicle's LiDAR is on the body (SimulatedVehicleParams::lidar_despun is false)");
+      }
+      builder->Connect(vehicle.lidar_platform->get_encoder_output_port(), *stack.lidar_encoder);
+    } else if (vehicle.lidar_platform != nullptr) {
+      throw std::invalid_argument("ConnectFlightStack: the vehicle's LiDAR is de-spun (lidar_despun) but the flight "
+                                  "stack's LIO would take the platform for the body (FlightStackParams::lidar_despun is false)");
+    }
   } else {
     builder->Connect(vehicle.state_sensor->get_output_port(0), *stack.state);
   }

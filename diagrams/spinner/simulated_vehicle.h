@@ -27,6 +27,24 @@
 /// Mid-360's IMU sit on the true mount (LidarTrueMount: the nominal one with lidar's
 /// extrinsic_error_*), while SetLioMounts gives the LIO the nominal one; self returns get the
 /// vehicle's hubs (rotor_xy_m at hub_height_m) and rotor radius.
+///
+/// With lidar_despun (the campaign's "same sensor, de-spun": the field of view of a conventional
+/// drone), the Mid-360 and its IMU ride on a DespunPlatform "lidar_platform"
+/// (systems/sensors/despun_platform.h) that a motor turns against the spin, R_BP = R_z(-psi)
+/// with psi' = w_B,z, so that the sensor's yaw stays (nearly) fixed in the world:
+/// @code
+///   [SpinnerPlant] --pose, velocity, acceleration--> [DespunPlatform] --P's pose--> [Lidar in scene]
+///                                                          |  --P's pose, velocity, acceleration--> [Imu: Mid-360's]
+///                                                          +--encoder (psi, psi')--> (stack.lidar_encoder)
+/// @endcode
+/// Both sit on P where they sit on B without it (X_PS = X_BS, X_PI = X_BI, errors included):
+/// P's origin is B's. The flight stack must then be built with FlightStackParams::lidar_despun
+/// (its LIO estimates P, and the encoder turns that into B's state); ConnectFlightStack throws
+/// otherwise. lidar_despun needs the LiDAR (a scene) and excludes self returns (the arms and
+/// rotors turn about the sensor then, which the Lidar's self-return model, fixed in its pose's
+/// frame, does not do): AddSimulatedVehicle throws std::invalid_argument for either. An IMU
+/// with vibration on P sees the rotors' vibration in P's axes (its rotating vector's phase off
+/// by psi: a frequency shift of the spin rate, ~1.5 Hz against the rotors' 270 Hz and up).
 
 #include <cstdint>
 
@@ -37,6 +55,7 @@
 #include "spinner/physics/wind_field.h"
 #include "spinner/physics/scene.h"
 #include "spinner/systems/estimators/lidar_inertial_odometry.h"
+#include "spinner/systems/sensors/despun_platform.h"
 #include "spinner/systems/sensors/imu.h"
 #include "spinner/systems/sensors/lidar.h"
 #include "spinner/systems/sensors/rpm_sensor.h"
@@ -57,6 +76,8 @@ struct SimulatedVehicleParams {
   systems::LidarParams lidar;
   /// The Mid-360's IMU; its mount is set from `lidar`'s (SetMid360ImuMount).
   systems::ImuParams lidar_imu;
+  /// The Mid-360 and its IMU on a platform counter-rotated against the spin (the file comment).
+  bool lidar_despun = false;
 
   /// ImuParams defaults with the mount at the CoM along B (the FCU's IMU).
   static systems::ImuParams BodyImuParams();
@@ -70,6 +91,7 @@ struct SimulatedVehicle {
   systems::StateSensor* state_sensor = nullptr;
   systems::Lidar* lidar = nullptr;      ///< null without a scene
   systems::Imu* lidar_imu = nullptr;    ///< null without a scene
+  systems::DespunPlatform* lidar_platform = nullptr;  ///< null without lidar_despun
 };
 
 /// The LIO's mounts for this vehicle's LiDAR and its IMU: X_BI (the Mid-360 IMU's, as
@@ -85,8 +107,11 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
                                      const SimulatedVehicleParams& params);
 
 /// Connects the stack's inputs to the vehicle's sensors and its rpm_cmd to the plant: the
-/// state sensor to `state`, or, for a stack with its own LIO, the LiDAR and its IMU (throws
-/// std::invalid_argument if the vehicle has no LiDAR then).
+/// state sensor to `state`, or, for a stack with its own LIO, the LiDAR and its IMU, and with a
+/// de-spun LiDAR the platform's encoder to `lidar_encoder`. Throws std::invalid_argument if the
+/// vehicle has no LiDAR then, or if the stack and the vehicle disagree on lidar_despun (a stack
+/// with a lidar_encoder input and no platform, or a de-spun LiDAR on a LIO that would take P
+/// for B).
 void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle& vehicle,
                         const FlightStack& stack);
 
