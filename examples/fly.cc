@@ -90,6 +90,7 @@ struct FlyConfig {
   void Serialize(study::Archive* a) {
     flight.Serialize(a);
     a->Require("estimator", flight.lio(), "the hardware has no state sensor: fly on lio");
+    a->Require("sensors.lidar.despun", !flight.lidar_despun, "the hardware's Mid-360 has no de-spun platform");
     study::Archive f = a->Sub("fcu"), l = a->Sub("livox"), m = a->Sub("flight");
     const study::Range port = Between(0, 65535);  // 0: ephemeral
     f.Visit("bind_address", &hw.fcu.bind_address, study::IpAddress());

@@ -130,6 +130,12 @@ sensors:
     self_returns: false                  # rays hit the vehicle's own arms and rotor discs
     self_return_arm_radius_m: 0.008      # assumed: the arms as 16 mm tubes, CoM axis to hub
     self_return_blade_fraction: 0.18     # the rotor disc's fraction covered by blades (solidity)
+    # The same sensor de-spun: the Mid-360 and its IMU on a platform a motor turns against the
+    # spin (systems/sensors/despun_platform.h), its yaw held in the world -- a conventional
+    # drone's field of view. The LIO then estimates the platform, and its encoder gives the
+    # body's state (flight_stack.h). Needs estimator: lio (without the LIO there is no LiDAR);
+    # excludes self_returns.
+    despun: false
 )";
 
 template <int N>
@@ -273,6 +279,11 @@ diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
   } catch (const std::invalid_argument& e) {
     Rethrow(c, "lio", e);
   }
+  gains.lidar_despun = c.GetBool("sensors.lidar.despun");
+  if (gains.lidar_despun && estimator != "lio") {
+    c.ThrowInvalid("sensors.lidar.despun", "needs estimator: lio (the LiDAR flies only with the LIO, which then "
+                                           "estimates the de-spun platform)");
+  }
   gains.use_onboard_map = c.GetBool("onboard_map.enabled");
   if (gains.use_onboard_map && estimator != "lio") {
     c.ThrowInvalid("onboard_map.enabled", "needs estimator: lio (the map is built from the LIO's frames)");
@@ -368,6 +379,11 @@ void LoadSimulatedSensors(const study::Config& c, diagrams::SimulatedVehiclePara
   lidar.self_returns.enabled = c.GetBool("sensors.lidar.self_returns");
   lidar.self_returns.arm_radius_m = c.GetDouble("sensors.lidar.self_return_arm_radius_m");
   lidar.self_returns.blade_fraction = c.GetDouble("sensors.lidar.self_return_blade_fraction");
+  vehicle->lidar_despun = c.GetBool("sensors.lidar.despun");
+  if (vehicle->lidar_despun && lidar.self_returns.enabled) {
+    c.ThrowInvalid("sensors.lidar.despun", "excludes sensors.lidar.self_returns (the arms and rotors would turn "
+                                           "about the de-spun sensor, which the self-return model does not do)");
+  }
   try {
     systems::ValidateLidarSelfReturnParams(lidar.self_returns);
   } catch (const std::invalid_argument& e) {
@@ -388,7 +404,9 @@ void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, 
   diagrams::SetLioMounts(*vehicle, &stack->lio);
   vehicle::BodyState x0;
   x0.p_W = p0_m;
-  x0.w_B = Eigen::Vector3d(0.0, 0.0, spin_rad_s);
+  // The LIO's "body" is the de-spun platform P with lidar_despun: at psi = 0 its pose is B's and
+  // its rate R_z(psi) (w_x, w_y, 0) = 0 (despun_platform.h).
+  x0.w_B = Eigen::Vector3d(0.0, 0.0, stack->lidar_despun ? 0.0 : spin_rad_s);
   stack->lio.initial_state = x0.ToVector();
 }
 

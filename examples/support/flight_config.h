@@ -24,8 +24,13 @@
 ///            gyro_g_sensitivity_rad_s_per_m_s2 [3], vibration: accel_m_s2, gyro_rad_s,
 ///            harmonics [n]; lidar_imu also time_offset_s
 ///     lidar: extrinsic_error_rad [3], extrinsic_error_m [3], self_returns,
-///            self_return_arm_radius_m, self_return_blade_fraction
+///            self_return_arm_radius_m, self_return_blade_fraction, despun
 /// @endcode
+/// sensors.lidar.despun (false by default) flies the same Mid-360 de-spun: the vehicle's
+/// SimulatedVehicleParams::lidar_despun and the stack's FlightStackParams::lidar_despun both
+/// (LoadSimulatedSensors sets the one, LoadFlightStackParams the other). It needs estimator: lio
+/// (ConfigError naming the key otherwise: with state_sensor the studies fly no LiDAR at all, so
+/// the key would do nothing) and excludes sensors.lidar.self_returns.
 /// sensors.imu, sensors.lidar_imu and sensors.lidar are the simulated hardware's errors
 /// (all 0 / off by default): nothing in the flight stack is told them.
 /// controller.model and controller.model_error set what the flight stack believes about the
@@ -75,7 +80,9 @@ physics::Scene LoadLioScene(const study::Config& config);
 /// For a flight with the stack's own LIO (stack->estimator == kLio; otherwise nothing changes):
 /// the vehicle gets `scene` (its LiDAR and the LiDAR's IMU), the LIO its mounts
 /// (diagrams::SetLioMounts) and its start: level at p0_m, at rest but for the spin w_z --
-/// the state SetTrimmedSpinningHover gives the plant (the map's frame is the start's).
+/// the state SetTrimmedSpinningHover gives the plant (the map's frame is the start's). With
+/// stack->lidar_despun the LIO estimates the de-spun platform, whose start is the same but
+/// without the spin (psi(0) = 0: P = B, w_P = 0); the vehicle's lidar_despun is the caller's.
 void PrepareLioFlight(const physics::Scene& scene, const Eigen::Vector3d& p0_m, double spin_rad_s,
                       diagrams::SimulatedVehicleParams* vehicle, diagrams::FlightStackParams* stack);
 

@@ -118,6 +118,7 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
   vp.imu = setup.flight.imu;
   vp.lidar_imu = setup.flight.lidar_imu;
   vp.lidar = setup.flight.lidar;
+  vp.lidar_despun = setup.flight.lidar_despun;
   vp.seed = setup.seed;
   diagrams::FlightStackParams sp = setup.flight.stack;
   if (setup.scene != nullptr) {

@@ -130,6 +130,7 @@ void VisitFlight(study::Archive* a, const physics::SpinnerParams& vehicle,
   a->Check("sensors.lidar.self_returns");
   a->Check("sensors.lidar.self_return_arm_radius_m", Positive(0.1));
   a->Check("sensors.lidar.self_return_blade_fraction", Between(0.0, 1.0));
+  a->Check("sensors.lidar.despun");
   a->Load({"controller", "sensors", "spinner"}, [&] {
     *stack = LoadFlightStackParams(a->config(), vehicle);
     *state = LoadStateSensorParams(a->config());
@@ -172,6 +173,7 @@ void FlightParams::Serialize(study::Archive* a) {
     imu = sensors.imu;
     lidar_imu = sensors.lidar_imu;
     lidar = sensors.lidar;
+    lidar_despun = sensors.lidar_despun;
   });
 }
 

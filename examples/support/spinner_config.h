@@ -56,6 +56,9 @@ struct FlightParams {
   systems::ImuParams imu = diagrams::SimulatedVehicleParams::BodyImuParams();  ///< the FCU's
   systems::ImuParams lidar_imu;  ///< the Mid-360's (its mount follows the LiDAR's)
   systems::LidarParams lidar;
+  /// sensors.lidar.despun: the vehicle's (SimulatedVehicleParams::lidar_despun); the stack's
+  /// own flag (stack.lidar_despun) is loaded from the same key.
+  bool lidar_despun = false;
   // Out of line: the struct is large, and inlining its members' construction into every study
   // only costs compile time (and trips GCC's -Wmaybe-uninitialized on the Eigen members).
   FlightParams();
