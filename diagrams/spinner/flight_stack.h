@@ -48,11 +48,11 @@
 /// (the planner will), so it changes nothing in the flight.
 ///
 /// Systems are named "trajectory", "nmpc", "indi" (or "thrust_to_rpm"), "lio" (with kLio),
-/// "platform_to_body" (with lidar_despun), "disturbance_observer" (or "no_disturbance"), and the fan-outs "state_in" and "rpm_in"
-/// (PassThroughs, so that the stack has one input per signal). Every output of the stack
-/// depends on discrete state only (but `estimate` with lidar_despun, which also reads
-/// lidar_encoder), so closing the loop through a plant whose outputs have no feedthrough makes
-/// no algebraic loop.
+/// "platform_to_body" (with lidar_despun), "disturbance_observer" (or "no_disturbance"), and
+/// the fan-outs "state_in" and "rpm_in" (PassThroughs, so that the stack has one input per
+/// signal). Every output of the stack depends on discrete state only (but `estimate` with
+/// lidar_despun, which also reads lidar_encoder), so closing the loop through a plant whose
+/// outputs have no feedthrough makes no algebraic loop.
 
 #include <memory>
 

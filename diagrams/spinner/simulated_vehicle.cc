@@ -15,7 +15,8 @@ SimulatedVehicle AddSimulatedVehicle(systems::DiagramBuilder* builder,
                                      const SimulatedVehicleParams& params) {
   if (builder == nullptr) throw std::invalid_argument("AddSimulatedVehicle: builder is null");
   if (params.lidar_despun && params.scene == nullptr) {
-    throw std::invalid_argument("AddSimulatedVehicle: lidar_despun needs the LiDAR (SimulatedVehicleParams::scene is null)");
+    throw std::invalid_argument(
+        "AddSimulatedVehicle: lidar_despun needs the LiDAR (SimulatedVehicleParams::scene is null)");
   }
   if (params.lidar_despun && params.lidar.self_returns.enabled) {
     throw std::invalid_argument("AddSimulatedVehicle: lidar_despun excludes lidar.self_returns (the arms and rotors "
@@ -118,12 +119,14 @@ void ConnectFlightStack(systems::DiagramBuilder* builder, const SimulatedVehicle
     if (stack.lidar_encoder != nullptr) {
       if (vehicle.lidar_platform == nullptr) {
         throw std::invalid_argument("ConnectFlightStack: the flight stack expects a de-spun LiDAR (lidar_despun) but "
-                                    "the vehicle's LiDAR is on the body (SimulatedVehicleParams::lidar_despun is false)");
+                                    "the vehicle's LiDAR is on the body (SimulatedVehicleParams::lidar_despun is "
+                                    "false)");
       }
       builder->Connect(vehicle.lidar_platform->get_encoder_output_port(), *stack.lidar_encoder);
     } else if (vehicle.lidar_platform != nullptr) {
       throw std::invalid_argument("ConnectFlightStack: the vehicle's LiDAR is de-spun (lidar_despun) but the flight "
-                                  "stack's LIO would take the platform for the body (FlightStackParams::lidar_despun is false)");
+                                  "stack's LIO would take the platform for the body (FlightStackParams::lidar_despun "
+                                  "is false)");
     }
   } else {
     builder->Connect(vehicle.state_sensor->get_output_port(0), *stack.state);

@@ -22,8 +22,8 @@
 /// encoder, neither sampled nor late), while the platform's estimate is the estimator's held
 /// output: so B's yaw in the output is current, where the LIO's held estimate of a spinning
 /// sensor lags by up to one update at the spin rate (2.7 deg at 9.3 rad/s and 200 Hz). A "spin
-/// vs no spin" comparison of attitude errors should know this. An input that is not finite passes through as it is (the estimate's own health is
-/// the estimator's to report).
+/// vs no spin" comparison of attitude errors should know this. An input that is not finite
+/// passes through as it is (the estimate's own health is the estimator's to report).
 
 #include <Eigen/Core>
 

@@ -32,14 +32,16 @@
 /// alpha_y, 0) + w_z e_z x (w_x, w_y, 0)), with w_B = (w_x, w_y, w_z) and alpha_B in B
 /// (tests/systems/sensors/despun_platform_test.cc checks both against finite differences of
 /// the pose output). P's world yaw is then constant but for what P's own rate (w_x, w_y, 0)
-/// turns about the vertical when the body is tilted: for a small tilt, a slow drift.
+/// turns about the vertical when the body is tilted: for a small tilt, a slow drift (a z_B
+/// coning at half-angle theta turns P by the cone's solid angle, 2 pi (1 - cos theta), per turn).
 ///
 /// psi is not wrapped: the encoder reports the multi-turn angle (its cosine and sine are what a
-/// consumer needs). Every output reads the inputs (pose: pose and psi; velocity: pose and
-/// velocity; acceleration: all three; encoder: psi, pose and velocity), none of them rpm_cmd,
-/// so wired to SpinnerPlant, whose pose and velocity depend on its state only, the platform
-/// makes no algebraic loop (its acceleration output inherits the plant's acceleration's
-/// dependence on rpm_cmd, which a sampling Imu breaks).
+/// consumer needs). The outputs read: pose, the pose input and psi; velocity, pose and
+/// velocity; acceleration, all three; encoder, psi, pose and velocity. Each is declared (the
+/// framework's grain) as reading every input and the state, so wired to SpinnerPlant each
+/// depends, through the plant's acceleration, on rpm_cmd; what reads them (the Lidar and the
+/// Imu, which sample; the flight stack, whose outputs depend on discrete state only) breaks
+/// that dependence, so the loop has no algebraic loop.
 
 #include <Eigen/Core>
 

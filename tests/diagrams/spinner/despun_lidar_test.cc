@@ -147,8 +147,9 @@ LioFlight FlyLio(std::shared_ptr<const systems::planning::Trajectory> trajectory
 
   // The sensor's frame S in W: on the platform's pose, or on the body's.
   const auto R_WS = [&] {
-    const Eigen::VectorXd& pose = despun ? v.lidar_platform->get_pose_output_port().Eval(flight.context_of(*v.lidar_platform))
-                                         : v.plant->get_pose_output_port().Eval(flight.context_of(*v.plant));
+    const Eigen::VectorXd& pose =
+        despun ? v.lidar_platform->get_pose_output_port().Eval(flight.context_of(*v.lidar_platform))
+               : v.plant->get_pose_output_port().Eval(flight.context_of(*v.plant));
     return (Eigen::Quaterniond(pose[3], pose[4], pose[5], pose[6]).normalized() * v.lidar->X_BS().linear()).eval();
   };
   const auto yaw_of_x = [](const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); };
@@ -161,8 +162,9 @@ LioFlight FlyLio(std::shared_ptr<const systems::planning::Trajectory> trajectory
     flight.AdvanceTo(t);
     flight.Record();
     f.lidar_yaw_drift = std::max(f.lidar_yaw_drift, std::abs(std::remainder(yaw_of_x(R_WS()) - yaw0, 2.0 * M_PI)));
-    const Eigen::VectorXd& velocity = despun ? v.lidar_platform->get_velocity_output_port().Eval(flight.context_of(*v.lidar_platform))
-                                             : v.plant->get_velocity_output_port().Eval(flight.context_of(*v.plant));
+    const Eigen::VectorXd& velocity =
+        despun ? v.lidar_platform->get_velocity_output_port().Eval(flight.context_of(*v.lidar_platform))
+               : v.plant->get_velocity_output_port().Eval(flight.context_of(*v.plant));
     f.lidar_yaw_rate = std::max(f.lidar_yaw_rate, std::abs(velocity[2]));
     // The stack's estimate is the body's (what the controllers read), not the platform's.
     const physics::SpinnerState x = flight.TrueState();

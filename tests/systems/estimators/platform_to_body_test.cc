@@ -67,7 +67,8 @@ TEST(PlatformToBodyTest, ThroughItsPorts) {
   const BodyState b = SomeBody();
   const double psi = 1.1, psi_dot = 9.3;
   DiagramBuilder builder;
-  auto* state = builder.AddNamedSystem<Constant>("platform_state", Eigen::VectorXd(PlatformOf(b, psi, psi_dot).ToVector()));
+  auto* state =
+      builder.AddNamedSystem<Constant>("platform_state", Eigen::VectorXd(PlatformOf(b, psi, psi_dot).ToVector()));
   auto* encoder = builder.AddNamedSystem<Constant>("encoder", Eigen::VectorXd(Eigen::Vector2d(psi, psi_dot)));
   auto* to_body = builder.AddNamedSystem<PlatformToBody>("to_body");
   builder.Connect(state->get_output_port(0), to_body->get_platform_state_input_port());
@@ -107,7 +108,8 @@ TEST(PlatformToBodyTest, RecoversTheBodyBehindADespunPlatform) {
     s.w_B = s.q_WB.conjugate() * velocity.head<3>();
     return s;
   };
-  const BodyState x_P = state_of(platform->get_pose_output_port().Eval(pc), platform->get_velocity_output_port().Eval(pc));
+  const BodyState x_P =
+      state_of(platform->get_pose_output_port().Eval(pc), platform->get_velocity_output_port().Eval(pc));
   const BodyState x_B = state_of(body->get_pose_output_port().Eval(bc), body->get_velocity_output_port().Eval(bc));
   const Eigen::VectorXd& encoder = platform->get_encoder_output_port().Eval(pc);
   EXPECT_GT(std::abs(encoder[0]), 3.0);  // the body has turned well away from P

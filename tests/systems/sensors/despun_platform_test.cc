@@ -138,7 +138,8 @@ TEST(DespunPlatformTest, KinematicsMatchFiniteDifferencesOfItsPose) {
                   .norm(),
               1e-12);
     const Eigen::Vector3d w_fd = Vee((Rotation(p.pose) - Rotation(m.pose)) / (2 * h) * Rotation(s.pose).transpose());
-    EXPECT_LT((w_fd - s.velocity.head<3>()).norm(), 2e-5) << w_fd.transpose() << " | " << s.velocity.head<3>().transpose();
+    EXPECT_LT((w_fd - s.velocity.head<3>()).norm(), 2e-5)
+        << w_fd.transpose() << " | " << s.velocity.head<3>().transpose();
     const Eigen::Vector3d alpha_fd = (p.velocity.head<3>() - m.velocity.head<3>()) / (2 * h);
     EXPECT_LT((alpha_fd - s.acceleration.head<3>()).norm(), 2e-5)
         << alpha_fd.transpose() << " | " << s.acceleration.head<3>().transpose();
@@ -152,10 +153,9 @@ TEST(DespunPlatformTest, KinematicsMatchFiniteDifferencesOfItsPose) {
     const Eigen::Vector3d w_xy(w_B.x(), w_B.y(), 0.0);
     const Eigen::Vector3d alpha_B = R_WB.transpose() * s.body_acceleration.head<3>();
     EXPECT_LT((R_WP.transpose() * s.velocity.head<3>() - Rz_psi * w_xy).norm(), 1e-12);
-    EXPECT_LT((R_WP.transpose() * s.acceleration.head<3>() -
-               Rz_psi * (Eigen::Vector3d(alpha_B.x(), alpha_B.y(), 0.0) + w_B.z() * Eigen::Vector3d::UnitZ().cross(w_xy)))
-                  .norm(),
-              1e-10);
+    const Eigen::Vector3d alpha_P =
+        Rz_psi * (Eigen::Vector3d(alpha_B.x(), alpha_B.y(), 0.0) + w_B.z() * Eigen::Vector3d::UnitZ().cross(w_xy));
+    EXPECT_LT((R_WP.transpose() * s.acceleration.head<3>() - alpha_P).norm(), 1e-10);
     // P's origin is B's: position, velocity and acceleration pass unchanged.
     EXPECT_EQ(s.pose.head<3>(), s.body_pose.head<3>());
     EXPECT_EQ(s.velocity.tail<3>(), s.body_velocity.tail<3>());
