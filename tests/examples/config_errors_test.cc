@@ -96,6 +96,10 @@ TEST(ConfigErrorsTest, TheSimulatedSensorsErrorsAreRangeChecked) {
                 "--set sensors.lidar.extrinsic_error_m=[0.01,0]");
   ExpectRefused("track", "--set sensors.lidar.self_return_blade_fraction=2", "sensors.lidar.self_return_blade_fraction",
                 "--set sensors.lidar.self_return_blade_fraction=2");
+  // A de-spun LiDAR needs the LIO (track flies on the state sensor by default), and excludes self returns.
+  ExpectRefused("track", "--set sensors.lidar.despun=true", "sensors.lidar.despun", "--set sensors.lidar.despun=true");
+  ExpectRefused("navigate", "--set sensors.lidar.self_returns=true --set sensors.lidar.despun=true",
+                "sensors.lidar.despun", "--set sensors.lidar.despun=true");
 }
 
 TEST(ConfigErrorsTest, TheHardwareApplicationChecksItsAddressesBeforeItBinds) {
@@ -103,6 +107,7 @@ TEST(ConfigErrorsTest, TheHardwareApplicationChecksItsAddressesBeforeItBinds) {
   ExpectRefused("fly", "--set livox.bind_address=300.1.1.1", "livox.bind_address", "--set livox.bind_address=300.1.1.1");
   ExpectRefused("fly", "--set fcu.port=70000", "fcu.port", "--set fcu.port=70000");
   ExpectRefused("fly", "--set fcu.signing_key_hex=0123", "fcu.signing_key_hex", "--set fcu.signing_key_hex=0123");
+  ExpectRefused("fly", "--set sensors.lidar.despun=true", "sensors.lidar.despun", "--set sensors.lidar.despun=true");
   ExpectRefused("fcu-emulator", "--set mavlink.bind_address=my-host", "mavlink.bind_address",
                 "--set mavlink.bind_address=my-host");
   ExpectRefused("integrators", "--set reference.integrator=rk4", "reference.integrator",
