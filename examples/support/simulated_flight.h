@@ -13,7 +13,8 @@
 /// The plant starts in the trimmed spinning hover at `start_m` (diagrams::
 /// SetTrimmedSpinningHover) at `start_time_s`. With `scene` set and the stack's estimator
 /// kLio, the vehicle carries its Mid-360 in the scene and the LIO starts there
-/// (PrepareLioFlight). The integrator is MakeIntegrator(integrator.name, integrator.config).
+/// (PrepareLioFlight); with FlightParams::lidar_despun (sensors.lidar.despun) the Mid-360 rides
+/// on the de-spun platform and the stack's LIO estimates it (diagrams/spinner/simulated_vehicle.h). The integrator is MakeIntegrator(integrator.name, integrator.config).
 ///
 /// Recorded:
 /// * every NMPC solve, once (a monitor after each step reads the NMPC's stats port): its time,
