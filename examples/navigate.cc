@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "examples/support/campaign.h"
 #include "examples/support/flight_config.h"
 #include "examples/support/mission.h"
 #include "examples/support/mission_scene.h"
@@ -54,7 +55,7 @@ using study::Between;
 using study::NonNegative;
 using study::Positive;
 
-constexpr const char* kStudyYaml = R"(study: mission                           # mission | spin_rates (the garage at three plates)
+constexpr const char* kStudyYaml = R"(study: mission                           # mission | spin_rates (the garage at three plates) | campaign (examples/support/campaign.h)
 mission:
   planner: onboard                       # onboard: the vehicle's own map and planner | oracle: a route on the true scene (baseline)
   # The garage's sparse goals (x, y, z triples, m): from the start in the south aisle (y = 7.5,
@@ -105,11 +106,12 @@ const study::StudySpec kSpec{
     "reports reached, collisions, clearance, duration, path, ATE, replans and braking stops. mission.planner=oracle: "
     "the route planned on the true scene (baseline). study=spin_rates: the garage at 3 plates.",
     std::string(physics::DefaultSpinnerYaml()) + kStudyYaml + std::string(examples::SceneConfigYaml()) +
-        examples::FlightConfigYaml("lio", false)};
+        examples::CampaignConfigYaml() + examples::FlightConfigYaml("lio", false)};
 
 struct NavigateConfig {
   examples::FlightParams flight;
   examples::SceneConfig scene;
+  examples::CampaignConfig campaign;
   std::string study, planner;
   std::vector<double> garage_waypoints, garage_goals, forest_goals, plates_mm, paper_spins;
   Eigen::Matrix3Xd garage;  // the oracle's waypoints as columns
@@ -127,7 +129,8 @@ struct NavigateConfig {
   void Serialize(study::Archive* a) {
     flight.Serialize(a);
     scene.Serialize(a);
-    a->Visit("study", &study, study::OneOf({"mission", "spin_rates"}));
+    campaign.Serialize(a);
+    a->Visit("study", &study, study::OneOf({"mission", "spin_rates", "campaign"}));
     study::Archive m = a->Sub("mission");
     m.Visit("planner", &planner, study::OneOf({"onboard", "oracle"}));
     m.Require("planner", !onboard() || flight.lio(), "onboard needs estimator: lio (the map is built from the LIO's frames)");
@@ -341,6 +344,10 @@ void Run(const study::StudyOptions& options, const NavigateConfig& c, study::Res
   const bool progress = !options.quiet();  // the flights' progress bars
   const double period_ms = 1e3 / c.flight.stack.nmpc.rate_hz;
   const auto wall0 = std::chrono::steady_clock::now();
+  if (c.study == "campaign") {
+    examples::RunCampaign(options, c.campaign, results);
+    return;
+  }
   const std::string scene = c.study == "spin_rates" ? "garage" : c.scene.name;
   const World world = MakeWorld(c, scene);
   results->Set("scene", scene);
