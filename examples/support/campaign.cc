@@ -139,8 +139,14 @@ void RunCampaign(const study::StudyOptions& options, const CampaignConfig& c, st
   results->Set("campaign.sweep_file", (out / "campaign_sweep.yaml").string());
   if (c.sweep_file_only) return;
 
-  SweepSpec spec = SweepSpec::Parse(yaml, (out / "campaign_sweep.yaml").string());
-  const fs::path sweep_dir = c.sweep_dir.empty() ? out / "sweep" : fs::path(c.sweep_dir);
+  // Fly the sweep here, or read one that ran elsewhere (its own sweep.yaml, as it ran).
+  const bool fly = c.sweep_dir.empty();
+  const fs::path sweep_dir = fly ? out / "sweep" : fs::path(c.sweep_dir);
+  if (!fly && !fs::exists(sweep_dir / "sweep.yaml")) {
+    throw std::runtime_error("campaign.sweep_dir: " + sweep_dir.string() + " holds no sweep.yaml (not a sweep's folder)");
+  }
+  const SweepSpec spec = fly ? SweepSpec::Parse(yaml, (out / "campaign_sweep.yaml").string())
+                             : SweepSpec::Load(sweep_dir / "sweep.yaml");
   study::sweep::SweepRunOptions run;
   run.out_dir = sweep_dir;
   run.executable = executable;
@@ -148,23 +154,36 @@ void RunCampaign(const study::StudyOptions& options, const CampaignConfig& c, st
   run.progress = !options.quiet();
   study::sweep::SweepRunner runner(spec, run);
   std::optional<study::sweep::SweepRunStats> stats;
-  if (c.sweep_dir.empty()) {
+  if (fly) {
+    fs::create_directories(sweep_dir);
+    fs::copy_file(out / "campaign_sweep.yaml", sweep_dir / "sweep.yaml", fs::copy_options::overwrite_existing);
     stats = runner.Coordinate(nullptr);
     if (stats->interrupted) throw std::runtime_error("campaign: interrupted; rerun the same command to resume");
+    study::sweep::WriteSweepTables(spec, runner.cases(), sweep_dir, executable, &*stats);
   }
-  study::sweep::WriteSweepTables(spec, runner.cases(), sweep_dir, executable, stats ? &*stats : nullptr);
+  results->Set("campaign.sweep_dir", sweep_dir.string());
 
   // Gather: per sensor, per density.
   std::vector<std::string> paths;
   for (const auto& f : kFigures) paths.push_back(f.second);
   std::map<std::pair<int, int>, std::vector<Run>> groups;  // (sensor 0/1, density index)
   for (const SweepCase& k : runner.cases()) {
-    const double density = k.Find("scene.density_trees_per_m2")->numbers.at(0);
-    const int sensor = k.Find("sensors.lidar.despun")->text == "true" ? 1 : 0;
+    const study::sweep::Parameter* density_key = k.Find("scene.density_trees_per_m2");
+    const study::sweep::Parameter* sensor_key = k.Find("sensors.lidar.despun");
+    if (density_key == nullptr || sensor_key == nullptr || density_key->numbers.empty()) {
+      throw std::runtime_error("campaign: the sweep in " + sweep_dir.string() +
+                               " is not a campaign's (no scene.density_trees_per_m2 and sensors.lidar.despun grid)");
+    }
+    const double density = density_key->numbers[0];
+    const int sensor = sensor_key->text == "true" ? 1 : 0;
     const int di = static_cast<int>(std::find(c.densities.begin(), c.densities.end(), density) - c.densities.begin());
+    if (di == static_cast<int>(c.densities.size())) {
+      throw std::runtime_error("campaign: the sweep in " + sweep_dir.string() + " flew density " + Number(density) +
+                               ", which campaign.densities_trees_per_m2 does not list");
+    }
     Run r;
     const fs::path dir = runner.CaseDir(k);
-    r.dir = fs::relative(dir, out).string();
+    r.dir = fly ? fs::relative(dir, out).string() : dir.string();
     const std::optional<study::sweep::CaseOutcome> rec = study::sweep::ReadCaseRecord(dir);
     r.finished = rec && rec->exit_status == 0 && fs::exists(dir / "results.json");
     if (r.finished) {
@@ -244,9 +263,10 @@ void RunCampaign(const study::StudyOptions& options, const CampaignConfig& c, st
       const double score = (r.Get("success", 0) > 0.5 ? 10.0 : 0.0) + r.Get("min_clearance_m", 0);
       if (score < worst_score) worst_score = score, worst = &r;
     }
-    if (worst == nullptr || !fs::exists(out / worst->dir / "top_view.csv")) continue;
+    const fs::path worst_dir = worst == nullptr ? fs::path() : fly ? out / worst->dir : fs::path(worst->dir);
+    if (worst == nullptr || !fs::exists(worst_dir / "top_view.csv")) continue;
     const std::string name = std::string("top_view_worst_") + sensor_names[s];
-    fs::copy_file(out / worst->dir / "top_view.csv", out / (name + ".csv"), fs::copy_options::overwrite_existing);
+    fs::copy_file(worst_dir / "top_view.csv", out / (name + ".csv"), fs::copy_options::overwrite_existing);
     results->Set(std::string("campaign.") + sensor_names[s] + ".worst_run", worst->dir);
     results->AddFigure({name + ".png", name + ".csv", "t",
                         {"map_x_m", "map_y_m", "ref_x_m", "ref_y_m", "est_x_m", "est_y_m", "true_x_m", "true_y_m"},

@@ -13,9 +13,11 @@
 ///
 /// The flights are a sweep (study/sweep): one process each, `jobs` at a time on this machine
 /// (0: one per core), with a progress bar, resumable (a rerun skips the finished flights), in
-/// OUT/sweep/ (its own sweep.csv and summary.json). For MPI ranks, run the same sweep with
-/// spinner-sweep -- `campaign.sweep_file` writes it (OUT/campaign_sweep.yaml) -- and then
-/// aggregate its folder with campaign.sweep_dir.
+/// OUT/sweep/ (its own sweep.csv and summary.json). For MPI ranks: campaign.sweep_file_only
+/// writes the sweep (OUT/campaign_sweep.yaml, with OUT/campaign_config.yaml, the configuration
+/// every flight reads) and stops; run it with `mpirun -np K spinner-sweep OUT/campaign_sweep.yaml
+/// --out DIR`, and aggregate DIR with campaign.sweep_dir=DIR (the sweep's own sweep.yaml says
+/// which flights it holds; nothing is flown or rewritten there).
 ///
 /// Per flight (from its results.json): success (the last goal reached with no approach closer
 /// than the vehicle's radius), duration, path length, min clearance, replans, braking stops,

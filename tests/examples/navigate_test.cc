@@ -48,6 +48,56 @@ TEST(NavigateExampleTest, AShortForestMissionOnItsOwnMapReachesItsGoalWithoutCol
   EXPECT_EQ(r.at("nmpc_failures").get<double>(), 0.0);
 }
 
+// The campaign's short variant: one seeded forest at one density, flown with the spinning and
+// the de-spun sensor as a sweep of two flights at once, aggregated per sensor; then aggregated
+// again from the finished sweep folder alone (as after an MPI run), to the same figures.
+TEST(NavigateExampleTest, AShortCampaignFliesBothSensorsAsASweepAndAggregates) {
+  const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-campaign";
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(out);
+  const std::string args = "--set study=campaign --set campaign.worlds=1 --set campaign.seed_from=3 "
+                           "--set campaign.densities_trees_per_m2=[0.1] --set campaign.jobs=2 "
+                           "--set mission.forest_goals_xy_m=[20,30] --set mission.timeout_s=40 --out " +
+                           out.string();
+  ASSERT_EQ(RunStudy(args, out / "log.txt"), 0) << ReadFile(out / "log.txt");
+  std::ifstream in(out / "results.json");
+  const auto r = nlohmann::json::parse(in);
+  for (const char* sensor : {"spinning", "despun"}) {
+    const auto& d = r.at("campaign").at(sensor).at("d0_10");
+    EXPECT_EQ(d.at("runs").get<int>(), 1) << sensor;
+    EXPECT_EQ(d.at("crashed").get<int>(), 0) << sensor;
+    // Forest seed 3 with a goal 15 m east: both reach it without collision (measured: 12.7 s,
+    // 0.41 m of clearance spinning; the same route de-spun).
+    EXPECT_EQ(d.at("success_rate").get<double>(), 1.0) << sensor;
+    EXPECT_EQ(d.at("collisions").get<int>(), 0) << sensor;
+    EXPECT_GT(d.at("worst_min_clearance_m").get<double>(), 0.2) << sensor;
+    EXPECT_LT(d.at("worst_ate_rmse_m").get<double>(), 0.02) << sensor;
+    EXPECT_TRUE(std::filesystem::exists(out / r.at("campaign").at(sensor).at("worst_run").get<std::string>() /
+                                        "results.json"));
+  }
+  EXPECT_TRUE(r.at("goals").at("success_rate_at_least_95_pct").get<bool>());
+  for (const char* f : {"success_vs_density.csv", "top_view_worst_spinning.csv", "top_view_worst_despun.csv",
+                        "campaign_sweep.yaml", "sweep/sweep.csv", "sweep/summary.json"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / f)) << f;
+  }
+  // Aggregating the finished sweep folder flies nothing and gives the same figures.
+  const auto again = out / "again";
+  std::filesystem::create_directories(again);
+  ASSERT_EQ(RunStudy("--set study=campaign --set campaign.worlds=1 --set campaign.seed_from=3 "
+                     "--set campaign.densities_trees_per_m2=[0.1] --set mission.forest_goals_xy_m=[20,30] "
+                     "--set mission.timeout_s=40 --set campaign.sweep_dir=" + (out / "sweep").string() +
+                         " --out " + again.string(),
+                     again / "log.txt"),
+            0)
+      << ReadFile(again / "log.txt");
+  std::ifstream in2(again / "results.json");
+  const auto r2 = nlohmann::json::parse(in2);
+  EXPECT_EQ(r2.at("campaign").at("spinning").at("d0_10").at("median_duration_s"),
+            r.at("campaign").at("spinning").at("d0_10").at("median_duration_s"));
+  EXPECT_EQ(r2.at("campaign").at("despun").at("d0_10").at("median_min_clearance_m"),
+            r.at("campaign").at("despun").at("d0_10").at("median_min_clearance_m"));
+}
+
 TEST(NavigateExampleTest, AShortGarageSegmentOnTheLioStaysUnderTheAteBound) {
   const auto out = std::filesystem::temp_directory_path() / "spinner-navigate-test";
   std::filesystem::remove_all(out);
