@@ -5,9 +5,11 @@
 // The world: a forest of vertical trunks (radius 0.1-0.3 m, 4 m tall, uniform at the given
 // density over 40 x 40 m) on a flat ground, its surfaces sampled every 5 cm into the map (one
 // frame from 1.5 m above the middle: every surface observed, so the plans see the whole
-// forest). Plans: 64 starts at 1.2 m, free of the inflated trunks, each moving at 1.5 m/s in a
-// random direction within 45 deg of +x, towards a goal 30 m along +x (beyond the 10 m
-// horizon). Each iteration is one plan, cycling through the starts.
+// forest). Plans: 64 starts at 1.2 m, each moving at 1.5 m/s in a random direction within 45
+// deg of +x with the 2 m ahead of it free of the inflated trunks (a state the vehicle can be in
+// after an earlier collision-free plan; its stopping distance at 3 m/s^2 is 0.4 m), towards a
+// goal 30 m along +x (beyond the 10 m horizon). Each iteration is one plan, cycling through
+// the starts.
 //   BM_Replan/density_per_100m2   counters: median_ms, p99_ms, max_ms (wall per plan, over
 //                                 the benchmark's iterations), ok (fraction that planned),
 //                                 expansions (mean A* expansions)
@@ -59,11 +61,14 @@ struct Forest {
     std::uniform_real_distribution<double> s(-8.0, 0.0), angle(-M_PI / 4, M_PI / 4);
     while (heads.size() < 64) {
       const Eigen::Vector3d p(s(rng), s(rng) + 4.0, 1.2);
-      if (map.IsOccupiedInflated(p)) continue;
       const double a = angle(rng);
+      const Eigen::Vector3d dir(std::cos(a), std::sin(a), 0.0);
+      bool clear = true;
+      for (double d = 0.0; d <= 2.0 && clear; d += 0.05) clear = !map.IsOccupiedInflated(p + d * dir);
+      if (!clear) continue;
       Eigen::Matrix3Xd head = Eigen::Matrix3Xd::Zero(3, 4);
       head.col(0) = p;
-      head.col(1) = 1.5 * Eigen::Vector3d(std::cos(a), std::sin(a), 0.0);
+      head.col(1) = 1.5 * dir;
       heads.push_back(head);
     }
   }

@@ -153,3 +153,33 @@ TEST(FlightStackTest, TheObserverAndIndiEachCarryTheirShareOfTheTracking) {
 
 }  // namespace
 }  // namespace spinner::diagrams
+
+namespace spinner::diagrams {
+namespace {
+
+// The planner is wired between the onboard map and the trajectory source, and needs the map.
+TEST(FlightStackTest, ThePlannerSitsBetweenTheMapAndTheSourceAndNeedsTheMap) {
+  const physics::SpinnerParams vehicle = physics::DefaultSpinnerParams();
+  FlightStackParams params = FlightStackParamsFor(physics::MakeVehicleModel(vehicle), 9.3);
+  params.estimator = FlightStackParams::Estimator::kLio;
+  params.use_local_planner = true;
+  params.mission.waypoints = Eigen::Vector3d(5, 0, 1).replicate(1, 1);
+  const auto hover = std::make_shared<systems::planning::HoverTrajectory>(Eigen::Vector3d(0, 0, 1));
+  {
+    systems::DiagramBuilder builder;
+    EXPECT_THROW(AddFlightStack(&builder, hover, params), std::invalid_argument);  // no map
+  }
+  params.use_onboard_map = true;
+  systems::DiagramBuilder builder;
+  const FlightStack stack = AddFlightStack(&builder, hover, params);
+  ASSERT_NE(stack.planner, nullptr);
+  ASSERT_NE(stack.mission, nullptr);
+  ASSERT_NE(stack.onboard_map, nullptr);
+  EXPECT_EQ(stack.planner->get_name(), "planner");
+  EXPECT_EQ(stack.mission->get_name(), "mission");
+  EXPECT_TRUE(stack.trajectory->params().trajectory_input);
+  EXPECT_EQ(&stack.trajectory->trajectory(), hover.get());  // until the first plan
+}
+
+}  // namespace
+}  // namespace spinner::diagrams

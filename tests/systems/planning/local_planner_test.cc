@@ -193,6 +193,17 @@ TEST(WaypointMissionTest, HandsOutItsGoalsInTurn) {
   fix(Eigen::Vector3d(19.9, 5, 1.1));
   sim.AdvanceTo(0.8);
   EXPECT_EQ(mission.get_status_output_port().Eval(sim.get_context())[kMissionReached], 1);
+  // Before its start time the mission has no goal (NaN), so a planner holds the start.
+  WaypointMissionParams later = p;
+  later.start_time_s = 2.0;
+  WaypointMission waiting(later);
+  Simulator wait_sim(waiting);
+  Eigen::VectorXd est = Eigen::VectorXd::Zero(13);
+  waiting.get_estimate_input_port().FixValue(&wait_sim.get_mutable_context(), est);
+  wait_sim.AdvanceTo(1.0);
+  EXPECT_TRUE(waiting.get_goal_output_port().Eval(wait_sim.get_context()).hasNaN());
+  wait_sim.AdvanceTo(2.1);
+  EXPECT_EQ(Eigen::Vector4d(waiting.get_goal_output_port().Eval(wait_sim.get_context())), Eigen::Vector4d(5, 0, 1, 0));
   WaypointMissionParams bad = p;
   bad.waypoints(1, 1) = NAN;
   EXPECT_MESSAGE(WaypointMission{bad}, "waypoint 1");

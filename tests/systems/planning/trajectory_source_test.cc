@@ -103,6 +103,30 @@ TEST(TrajectorySourceTest, OutputsFollowTheContextTime) {
   ExpectSamePoint(source.get_horizon_output_port().Eval<ReferenceHorizon>(*context).points[7], h5.points[7]);
 }
 
+// With a trajectory input: the constructor's trajectory while the handle is null, the handle's
+// as soon as it holds one (a planner's), and a new handle changes the outputs at once.
+TEST(TrajectorySourceTest, FollowsItsTrajectoryInput) {
+  TrajectorySourceParams p;
+  p.trajectory_input = true;
+  const auto hover = std::make_shared<HoverTrajectory>(Eigen::Vector3d(1, 2, 3));
+  const TrajectorySource source(hover, PaperVehicleModel(), p);
+  EXPECT_EQ(source.num_input_ports(), 1);
+  EXPECT_EQ(source.get_trajectory_input_port().get_name(), "trajectory");
+  auto context = source.CreateDefaultContext();
+  context->SetTime(5.0);
+  source.get_trajectory_input_port().FixValue(context.get(), TrajectoryHandle());
+  EXPECT_EQ(Eigen::Vector3d(source.get_reference_output_port().Eval(*context).head<3>()), Eigen::Vector3d(1, 2, 3));
+  const auto lemniscate = std::make_shared<Lemniscate>();
+  source.get_trajectory_input_port().FixValue(context.get(), TrajectoryHandle{lemniscate, 1});
+  EXPECT_EQ(Eigen::Vector3d(source.get_reference_output_port().Eval(*context).head<3>()),
+            lemniscate->Eval(5.0).position);
+  const ReferenceHorizon& h = source.get_horizon_output_port().Eval<ReferenceHorizon>(*context);
+  EXPECT_EQ(h.points[3].position, lemniscate->Eval(5.0 + 3 * source.horizon_dt_s()).position);
+  // Without the option there is no such input.
+  const TrajectorySource plain(hover, PaperVehicleModel());
+  EXPECT_MESSAGE(plain.get_trajectory_input_port(), "no trajectory input");
+}
+
 TEST(TrajectorySourceTest, HoverSourceHoldsWeightThrust) {
   const TrajectorySource source(std::make_shared<HoverTrajectory>(Eigen::Vector3d(0, 0, 1)), PaperVehicleModel());
   auto context = source.CreateDefaultContext();
