@@ -117,8 +117,12 @@ void WriteMissionFiles(study::Results* results, const std::filesystem::path& dir
   trajectories.Add("clearance_m", outcome.clearance_m);
   for (const char* name : {"lio_matched", "lio_residual_m", "yaw_rate_rad_s"}) trajectories.Add(name, r.Column(name));
   trajectories.Write(dir / ("trajectories" + tag + ".csv"));
-  const double z_lo = *std::min_element(r.ref_z.begin(), r.ref_z.end()) - 0.8;
-  const double z_hi = *std::max_element(r.ref_z.begin(), r.ref_z.end()) + 0.8;
+  // The band around the reference's median height (its extremes would let a climb over an
+  // obstacle pull the ceiling into view).
+  std::vector<double> heights = r.ref_z;
+  std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
+  const double z_lo = heights[heights.size() / 2] - 0.8;
+  const double z_hi = heights[heights.size() / 2] + 0.8;
   std::vector<double> map_x, map_y;
   for (const Eigen::Vector3f& p : map) {
     if (p.z() < z_lo || p.z() > z_hi) continue;

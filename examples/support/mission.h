@@ -87,7 +87,7 @@ PlannedMissionOutcome EvaluatePlannedMission(const FlightTrace& trace, const Eig
 /// The flight's files and figures, `tag` in every name: trajectories<tag>.csv (t, the
 /// reference, estimated and true positions, both errors, the clearance, the LIO's matched points
 /// and residual, the yaw rate) with its figure estimation_error<tag>.png; top_view<tag>.csv, the
-/// map's points within 0.8 m of the reference's heights (walls, pillars, cars, trunks; not the
+/// map's points within 0.8 m of the reference's median height (walls, pillars, cars, trunks; not the
 /// floor and the ceiling, which would cover everything) under the three paths, with its figure
 /// top_view<tag>.png.
 void WriteMissionFiles(study::Results* results, const std::filesystem::path& dir, const std::string& tag,
