@@ -212,6 +212,50 @@ void SimulatedFlight::Record() {
     f.lio_matched.push_back(h[systems::estimators::kHealthPointsMatched]);
     f.lio_residual.push_back(h[systems::estimators::kHealthResidualRms]);
   }
+  if (coverage_ != nullptr) {
+    coverage_path_.push_back(x.p_W);
+    if (!coverage_started_) {
+      coverage_started_ = true;
+      coverage_next_t_ = t + coverage_period_s_;
+    } else if (t >= coverage_next_t_ - 1e-9) {
+      ObserveCoverage();
+      while (coverage_next_t_ <= t + 1e-9) coverage_next_t_ += coverage_period_s_;
+    }
+  }
+}
+
+void SimulatedFlight::EnableMapCoverage(const physics::Scene& scene, double period_s,
+                                        const MapCoverageParams& params) {
+  if (!(std::isfinite(period_s) && period_s > 0.0)) {
+    throw std::invalid_argument("SimulatedFlight::EnableMapCoverage: period_s must be finite and > 0, got " +
+                                std::to_string(period_s));
+  }
+  coverage_.reset();
+  coverage_path_.clear();
+  coverage_ms_.clear();
+  coverage_started_ = false;
+  coverage_period_s_ = period_s;
+  if (map_context_ != nullptr) coverage_ = std::make_unique<MapCoverage>(scene, params);
+}
+
+void SimulatedFlight::ObserveCoverage() {
+  const double w0 = WallNow();
+  coverage_->Observe(*onboard_map(), coverage_path_);
+  coverage_ms_.push_back(1e3 * (WallNow() - w0));
+  coverage_path_.clear();
+}
+
+std::optional<double> SimulatedFlight::map_coverage() const {
+  if (coverage_ == nullptr) return std::nullopt;
+  return coverage_->fraction();
+}
+
+long long SimulatedFlight::map_coverage_surface_voxels() const {
+  return coverage_ != nullptr ? coverage_->surface_voxels() : 0;
+}
+
+long long SimulatedFlight::map_coverage_caught_voxels() const {
+  return coverage_ != nullptr ? coverage_->caught_voxels() : 0;
 }
 
 void SimulatedFlight::FlySampled(double end_s, double sample_s, const std::function<bool()>& done) {
@@ -243,6 +287,7 @@ Eigen::VectorXd SimulatedFlight::MissionStatusNow() const {
 }
 
 void SimulatedFlight::Finish() {
+  if (coverage_ != nullptr && !coverage_path_.empty()) ObserveCoverage();
   bar_->Finish();
   wall_s_ = WallNow() - wall0_;
 }

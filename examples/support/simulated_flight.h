@@ -24,7 +24,11 @@
 /// * at each Record(): the time, the reference, the estimate (the stack's `estimate` port)
 ///   and the true position, the roll and pitch (ZYX Euler) and thrust-axis tilt of the true
 ///   attitude, the true yaw rate, |p - p_ref|, |p_est - p|, the wind speed at the vehicle and,
-///   with the LIO, its matched points and residual -- FlightTrace.
+///   with the LIO, its matched points and residual -- FlightTrace;
+/// * with EnableMapCoverage and the onboard map, the map's coverage of the true surfaces near
+///   the flown path (MapCoverage, map_coverage.h): every period_s of simulated time, Record()
+///   hands the true positions it recorded since the last time to MapCoverage::Observe (with
+///   the map as it is then), and Finish() the rest; the wall time of each call.
 /// Recording changes nothing in the flight: it evaluates output ports only.
 
 #include <cstdint>
@@ -32,6 +36,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,6 +49,7 @@
 #include "spinner/diagrams/spinner/simulated_vehicle.h"
 #include "spinner/physics/scene.h"
 #include "spinner/study/config.h"
+#include "examples/support/map_coverage.h"
 #include "examples/support/spinner_config.h"
 #include "spinner/study/progress_bar.h"
 
@@ -127,8 +133,25 @@ class SimulatedFlight {
   /// up to end_s, which is always the last sample -- or, with `done`, up to the first sample
   /// after which done() is true.
   void FlySampled(double end_s, double sample_s, const std::function<bool()>& done = nullptr);
-  /// Ends the progress bar; the wall time stops here.
+  /// Ends the progress bar; the wall time stops here. With the map coverage recorder, observes
+  /// the positions recorded since its last call.
   void Finish();
+
+  /// Records the onboard map's coverage of `scene`'s surfaces (which must outlive the flight)
+  /// along the true path, every period_s of simulated time from the next Record() (see the
+  /// file comment); a second call starts a new recorder. Without the onboard map
+  /// (FlightStackParams::use_onboard_map) it records nothing. Throws std::invalid_argument
+  /// naming period_s unless it is finite and > 0, and what MapCoverage's constructor throws.
+  void EnableMapCoverage(const physics::Scene& scene, double period_s = 1.0,
+                         const MapCoverageParams& params = MapCoverageParams());
+  /// MapCoverage::fraction so far; none without the recorder (or without the onboard map).
+  std::optional<double> map_coverage() const;
+  /// Its surface and caught voxels so far (0 without it), and the recorder (null without it).
+  long long map_coverage_surface_voxels() const;
+  long long map_coverage_caught_voxels() const;
+  const MapCoverage* map_coverage_recorder() const { return coverage_.get(); }
+  /// The wall time of every MapCoverage::Observe call, ms.
+  const std::vector<double>& map_coverage_ms() const { return coverage_ms_; }
 
   /// The LIO's figures and map now (zeros without the LIO); the map also as PLY at `ply_path`
   /// unless that is empty.
@@ -166,6 +189,7 @@ class SimulatedFlight {
 
  private:
   void OnStep(const systems::Context& root);
+  void ObserveCoverage();
 
   std::shared_ptr<const systems::planning::Trajectory> trajectory_;
   std::unique_ptr<systems::Diagram> diagram_;
@@ -187,6 +211,12 @@ class SimulatedFlight {
   FlightTrace trace_;
   NmpcLog nmpc_;
   std::vector<double> lio_ms_, map_ms_;
+  // The map coverage recorder: the true positions since its last Observe, and when the next is due.
+  std::unique_ptr<MapCoverage> coverage_;
+  double coverage_period_s_ = 1.0, coverage_next_t_ = 0.0;
+  bool coverage_started_ = false;
+  std::vector<Eigen::Vector3d> coverage_path_;
+  std::vector<double> coverage_ms_;
 };
 
 }  // namespace spinner::examples

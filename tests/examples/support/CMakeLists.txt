@@ -8,6 +8,7 @@ spinner_test(NAME examples_support_test
     plate_fit_test.cc
     spin_up_test.cc
     scene_clearance_test.cc
+    map_coverage_test.cc
     forest_route_test.cc
     mission_scene_test.cc
     grid_planner_test.cc
