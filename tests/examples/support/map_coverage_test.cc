@@ -8,12 +8,22 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <numeric>
+#include <string>
 #include <unordered_set>
 #include <vector>
 
+#include "examples/support/flight_config.h"
+#include "examples/support/simulated_flight.h"
+#include "spinner/physics/scene_generators.h"
+#include "spinner/physics/spinner_params.h"
+#include "spinner/systems/planning/minco_trajectory.h"
 #include "tests/test_utilities/expect_message.h"
 #include "tests/test_utilities/lio_room.h"
 
@@ -285,6 +295,74 @@ TEST_F(MapCoverageTest, RefusesBadParametersAndInputs) {
   MapCoverage wide(scene_, p);
   wide.Observe(map, {kA});
   EXPECT_EQ(wide.surface_distance_m(), 0.3);
+}
+
+// The hook: a flight in the garage's south aisle on the stack's LIO and onboard map, its map's
+// coverage observed every second of simulated time from Record().
+TEST(SimulatedFlightMapCoverage, ObservesTheOnboardMapEveryPeriodAlongTheTruePath) {
+  study::Config config = study::Config::FromDefaults(std::string(physics::DefaultSpinnerYaml()) +
+                                                     FlightConfigYaml("lio", false));
+  // No timing in tests: a loaded machine must not turn a slow solve into a fallback.
+  config.Set("controller.nmpc.max_solve_time_s", "1.0");
+  const physics::Scene garage = physics::MakeGarage(physics::GarageOptions{});
+  FlightSetup setup;
+  setup.flight.vehicle = physics::LoadSpinnerParams(config.Sub("spinner"));
+  setup.flight.stack = LoadFlightStackParams(config, setup.flight.vehicle);
+  setup.flight.state = LoadStateSensorParams(config);
+  diagrams::SimulatedVehicleParams sensors;
+  LoadSimulatedSensors(config, &sensors);
+  setup.flight.imu = sensors.imu;
+  setup.flight.lidar_imu = sensors.lidar_imu;
+  setup.flight.lidar = sensors.lidar;
+  systems::planning::MincoTrajectoryOptions minco;
+  minco.start_time_s = 1.0;
+  minco.time_allocation.max_velocity_m_s = 0.8;
+  minco.time_allocation.max_acceleration_m_s2 = 0.6;
+  Eigen::Matrix3Xd waypoints(3, 2);
+  waypoints << 14.6, 22.0, 7.5, 7.5, 1.4, 1.4;
+  setup.trajectory = systems::planning::MakeMincoTrajectory(waypoints, minco);
+  setup.start_m = waypoints.col(0);
+  setup.scene = &garage;
+  {
+    // Without the onboard map there is nothing to observe.
+    SimulatedFlight no_map(setup);
+    no_map.EnableMapCoverage(garage);
+    EXPECT_FALSE(no_map.map_coverage().has_value());
+    EXPECT_EQ(no_map.map_coverage_recorder(), nullptr);
+    EXPECT_EQ(no_map.map_coverage_surface_voxels(), 0);
+  }
+  setup.flight.stack.use_onboard_map = true;
+  SimulatedFlight flight(setup);
+  EXPECT_FALSE(flight.map_coverage().has_value());
+  EXPECT_MESSAGE(flight.EnableMapCoverage(garage, 0.0), "period_s");
+  flight.EnableMapCoverage(garage, 1.0);
+  ASSERT_TRUE(flight.map_coverage().has_value());
+  EXPECT_EQ(*flight.map_coverage(), 0.0);
+  constexpr double kEnd = 5.0;
+  flight.FlySampled(kEnd, 0.02);
+  flight.Finish();
+  // Observed at t = 1, 2, ..., 5 s; the last Record() was one of them, so Finish() has none left.
+  EXPECT_EQ(flight.map_coverage_ms().size(), 5u);
+  ASSERT_TRUE(flight.map_coverage().has_value());
+  const MapCoverage& recorder = *flight.map_coverage_recorder();
+  EXPECT_GT(recorder.surface_voxels(), 100);
+  EXPECT_GT(recorder.caught_voxels(), 0);
+  EXPECT_LE(recorder.caught_voxels(), recorder.surface_voxels());
+  EXPECT_EQ(flight.map_coverage_surface_voxels(), recorder.surface_voxels());
+  EXPECT_EQ(flight.map_coverage_caught_voxels(), recorder.caught_voxels());
+  EXPECT_GT(*flight.map_coverage(), 0.0);
+  const std::vector<double>& ms = flight.map_coverage_ms();
+  const FlightTrace& trace = flight.trace();
+  double path_m = 0.0;
+  for (std::size_t k = 1; k < trace.t.size(); ++k) {
+    path_m += std::hypot(trace.true_x[k] - trace.true_x[k - 1], trace.true_y[k] - trace.true_y[k - 1]);
+  }
+  std::printf("garage aisle, %.0f s (%.1f m): map coverage %.3f (%lld of %lld surface voxels, %lld decided); "
+              "Observe mean %.2f ms, max %.2f ms over %zu calls\n",
+              kEnd, path_m, *flight.map_coverage(),
+              recorder.caught_voxels(), recorder.surface_voxels(), recorder.decided_voxels(),
+              std::accumulate(ms.begin(), ms.end(), 0.0) / static_cast<double>(ms.size()),
+              *std::max_element(ms.begin(), ms.end()), ms.size());
 }
 
 }  // namespace
