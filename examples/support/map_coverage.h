@@ -6,7 +6,8 @@
 /// Definition, on the map's own voxels (keys systems::mapping::KeyOf at its resolution res,
 /// centres OccupancyMap::CenterOf):
 /// @code
-///   corridor   keys whose centre c lies, for some sample p of the path, within
+///   corridor   keys whose centre c lies, for some point p of the path (the polyline through
+///              its samples, taken every res along its length, step 2 below), within
 ///              corridor_radius_m of p horizontally (|c_xy - p_xy| <= R) and within band_m
 ///              of it vertically (|c_z - p_z| <= band_m)
 ///   surface    a corridor key whose centre is nearer than s to the scene's triangles
@@ -40,6 +41,9 @@
 /// O(samples R^2 band / res^3) marks, one hash look-up per distinct key of the call's
 /// corridor, one truth query per new key, 27 map reads per new or pending surface key.
 /// Memory: the decided keys (~10^5 on a 50 m route with R = 3 m) and the pending surface keys.
+/// Measured (Release, a shared 2-core machine): the garage's 63 m oracle route on the LIO and
+/// the onboard map, an Observe per second of flight: 98 calls, median 1.0 ms, mean 1.35 ms,
+/// max 13.6 ms (132 ms in all against 84 s of wall time); 101,870 keys decided, 5,148 surface.
 
 #include <cstddef>
 #include <cstdint>
