@@ -257,6 +257,7 @@ Mission Fly(const NavigateConfig& c, const World& world, examples::FlightParams 
   setup.integrator = c.integrator;
   setup.progress = {label, end, progress};
   Mission m{std::make_unique<examples::SimulatedFlight>(setup)};
+  m.flight->EnableMapCoverage(world.built.scene);  // the judge's; nothing without the onboard map
   const Eigen::Vector3d last = world.goals.col(world.goals.cols() - 1);
   std::function<bool()> done;
   if (c.onboard()) {
@@ -334,6 +335,12 @@ void SetFlightResults(study::Results* r, const std::string& prefix, const Missio
            m.map_occupied > 0 ? std::optional<double>(m.map_on_surface / m.map_occupied) : std::nullopt);
     r->Set(prefix + "onboard_map.memory_bytes", static_cast<long long>(map->memory_bytes()));
     study::SetPercentiles(r, prefix + "onboard_map.insert_ms", f.map_insert_ms());
+    // The judge's (the true scene): the share of the true surface voxels within 3 m of the
+    // flown path (1 m above or below it) that the map held occupied while they were in its
+    // window (examples/support/map_coverage.h).
+    r->Set(prefix + "map_coverage.fraction", f.map_coverage());
+    r->Set(prefix + "map_coverage.surface_voxels", f.map_coverage_surface_voxels());
+    r->Set(prefix + "map_coverage.caught_voxels", f.map_coverage_caught_voxels());
   }
   r->Set(prefix + "wall_s", f.wall_s());
   const double flown = f.trace().t.empty() ? 0.0 : f.trace().t.back() - f.trace().t.front();
