@@ -194,11 +194,17 @@ void RunCampaign(const study::StudyOptions& options, const CampaignConfig& c, st
   }
   const char* sensor_names[2] = {"spinning", "despun"};
   study::CsvTable table;
-  std::vector<double> density_column(c.densities.begin(), c.densities.end());
+  // Densities in ascending order for the table and the figure (the sweep flies them as listed,
+  // e.g. the goal's 0.10 first).
+  std::vector<std::size_t> order(c.densities.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return c.densities[a] < c.densities[b]; });
+  std::vector<double> density_column;
+  for (const std::size_t i : order) density_column.push_back(c.densities[i]);
   table.Add("density_trees_per_m2", density_column);
   for (int s = 0; s < 2; ++s) {
     std::vector<double> rates;
-    for (std::size_t di = 0; di < c.densities.size(); ++di) {
+    for (const std::size_t di : order) {
       const std::vector<Run>& runs = groups[{s, static_cast<int>(di)}];
       const std::string p = std::string("campaign.") + sensor_names[s] + "." + DensityKey(c.densities[di]) + ".";
       int finished = 0, success = 0, collisions = 0;
@@ -253,7 +259,7 @@ void RunCampaign(const study::StudyOptions& options, const CampaignConfig& c, st
                       "Success rate (goal reached, no collision) against forest density", "trees per m^2",
                       "success rate", false, false, "line"});
   // The worst run of each sensor at the highest density: a failure, else the least clearance.
-  const int last = static_cast<int>(c.densities.size()) - 1;
+  const int last = static_cast<int>(order.back());  // the highest density
   for (int s = 0; s < 2; ++s) {
     const std::vector<Run>& runs = groups[{s, last}];
     const Run* worst = nullptr;

@@ -338,6 +338,9 @@ diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
   if (!(spin > 0.0)) c.ThrowInvalid("controller.nmpc.model_spin_rate_rad_s", "must be positive");
   diagrams::FlightStackParams p =
       diagrams::FlightStackParamsFor(LoadControllerModel(c, plant), spin, gains);
+  // The planner's thrust limit: what the model believes its three rotors give at max_rpm, with
+  // a fifth kept for the controllers (attitude and disturbance rejection on top of the plan).
+  p.local_planner.trajectory.max_thrust_acceleration_m_s2 = 0.8 * 3.0 * p.model.max_rotor_thrust_n() / p.model.mass_kg;
   try {
     systems::ValidateNmpcParams(p.nmpc);
   } catch (const std::invalid_argument& e) {

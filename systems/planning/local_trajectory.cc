@@ -39,6 +39,11 @@ void LocalTrajectoryParams::Validate() const {
   RequirePositive("max_acceleration_m_s2", max_acceleration_m_s2);
   if (!(max_tilt_deg > 0 && max_tilt_deg <= 80)) Bad("max_tilt_deg", "in (0, 80]", max_tilt_deg);
   RequirePositive("gravity_m_s2", gravity_m_s2);
+  if (!(max_thrust_acceleration_m_s2 == 0.0 || max_thrust_acceleration_m_s2 > gravity_m_s2) ||
+      !std::isfinite(max_thrust_acceleration_m_s2)) {
+    Bad("max_thrust_acceleration_m_s2", "0 (no limit) or above gravity_m_s2 (" + std::to_string(gravity_m_s2) + ")",
+        max_thrust_acceleration_m_s2);
+  }
   RequirePositive("waypoint_spacing_m", waypoint_spacing_m);
   RequirePositive("min_piece_duration_s", min_piece_duration_s);
   RequirePositive("check_step_m", check_step_m);
@@ -192,7 +197,7 @@ LocalTrajectoryOptimizer::Result LocalTrajectoryOptimizer::Optimize(const mappin
     Solve(head);
     const int m = static_cast<int>(pieces_.size());
     hits.clear();
-    double vmax = 0, amax_seen = 0, tilt_max = 0;
+    double vmax = 0, amax_seen = 0, tilt_max = 0, thrust_max = 0;
     double piece_start = 0;
     for (int i = 0; i < m; ++i) {
       const double T = durations_[i];
@@ -207,17 +212,21 @@ LocalTrajectoryOptimizer::Result LocalTrajectoryOptimizer::Optimize(const mappin
         amax_seen = std::max(amax_seen, x.acceleration.norm());
         const double az = g + x.acceleration.z();
         tilt_max = std::max(tilt_max, std::atan2(x.acceleration.head<2>().norm(), std::max(az, 1e-9)));
+        thrust_max = std::max(thrust_max, std::hypot(x.acceleration.head<2>().norm(), az));
       }
       piece_start += T;
     }
     result.max_speed_m_s = vmax;
     result.max_acceleration_m_s2 = amax_seen;
     result.max_tilt_deg = tilt_max * 180.0 / kPi;
+    result.max_thrust_acceleration_m_s2 = thrust_max;
     result.waypoints = m - 1;
     result.duration_s = minco_.total_duration();
     if (hits.empty()) {
+      const double f_max = params_.max_thrust_acceleration_m_s2;
+      const double k_thrust = f_max > 0.0 ? std::sqrt(std::max(0.0, thrust_max - g) / (f_max - g)) : 0.0;
       const double k = std::max({vmax / params_.max_velocity_m_s, std::sqrt(amax_seen / params_.max_acceleration_m_s2),
-                                 std::sqrt(tilt_max / max_tilt)});
+                                 std::sqrt(tilt_max / max_tilt), k_thrust});
       if (k <= 1.0) {
         result.status = Status::kOk;
         return result;

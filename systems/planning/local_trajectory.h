@@ -33,9 +33,10 @@
 ///      attractor (a new waypoint on the guide), and its two halves take 1.25 x its time (a
 ///      turn that pulling could not clear is too tight for its speed).
 ///    no collision: the limits -- |v| <= v_max, |a| <= a_max, tilt atan(|a_xy| / (g + a_z)) <=
-///      max_tilt -- at the samples; exceeded by the factor k = max(|v| / v_max,
-///      sqrt(|a| / a_max), sqrt(tilt / max_tilt)): every T_i *= clamp(k, 1.05, 2), next round;
-///      else done (kOk)
+///      max_tilt, thrust |a + g e_z| <= f_max (the rotors' collective thrust over the mass) --
+///      at the samples; exceeded by the factor k = max(|v| / v_max, sqrt(|a| / a_max),
+///      sqrt(tilt / max_tilt), sqrt((|a + g e_z| - g) / (f_max - g))): every T_i *=
+///      clamp(k, 1.05, 2), next round; else done (kOk)
 /// @endcode
 /// Out of rounds: kCollision or kLimits (the last solution stays in minco() for inspection;
 /// a planner must not commit it).
@@ -66,6 +67,8 @@ struct LocalTrajectoryParams {
   double max_acceleration_m_s2 = 3.0;   ///< > 0
   double max_tilt_deg = 35.0;           ///< (0, 80]
   double gravity_m_s2 = 9.81;           ///< > 0
+  /// |a + g e_z| <= this: the collective thrust per unit mass the rotors can give (0: no limit).
+  double max_thrust_acceleration_m_s2 = 0.0;
   double waypoint_spacing_m = 2.0;      ///< > 0
   double min_piece_duration_s = 0.2;    ///< > 0
   double check_step_m = 0.05;           ///< > 0
@@ -85,7 +88,7 @@ class LocalTrajectoryOptimizer {
     int rounds = 0;
     int waypoints = 0;      ///< intermediate waypoints of the final MINCO
     double duration_s = 0;  ///< its total duration
-    double max_speed_m_s = 0, max_acceleration_m_s2 = 0, max_tilt_deg = 0;
+    double max_speed_m_s = 0, max_acceleration_m_s2 = 0, max_tilt_deg = 0, max_thrust_acceleration_m_s2 = 0;
   };
 
   /// Throws std::invalid_argument naming the bad field.

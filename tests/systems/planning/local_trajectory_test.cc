@@ -99,6 +99,26 @@ TEST(LocalTrajectoryTest, ThroughAForestFromAMovingHead) {
   EXPECT_GT(CheckPlan(plan, map, world, head, goal, p), 0.2);
 }
 
+// A weak vehicle: the collective thrust per unit mass at most g + 1 m/s^2. The times stretch
+// until the plan stays within it (and within the other limits).
+TEST(LocalTrajectoryTest, StaysWithinTheThrustLimit) {
+  const ObstacleWorld world = spinner::testing::WallWithGap();
+  OccupancyMap map(spinner::testing::TestMapParams());
+  world.InsertInto(&map, Eigen::Vector3d(0, 0, 1.2));
+  const Eigen::Matrix3Xd head = RestHead(Eigen::Vector3d(0.1, 0.1, 1.2));
+  LocalTrajectoryParams p;
+  p.max_thrust_acceleration_m_s2 = p.gravity_m_s2 + 1.0;
+  const Plan plan = PlanOn(map, head, Eigen::Vector3d(10.1, 0.1, 1.2), p);
+  ASSERT_EQ(plan.result.status, LocalTrajectoryOptimizer::Status::kOk);
+  EXPECT_LE(plan.result.max_thrust_acceleration_m_s2, p.max_thrust_acceleration_m_s2);
+  for (double t = 0; t <= plan.minco.total_duration(); t += 0.005) {
+    const Eigen::Vector3d a = plan.minco.Eval(t, 2) + Eigen::Vector3d(0, 0, p.gravity_m_s2);
+    EXPECT_LE(a.norm(), 1.01 * p.max_thrust_acceleration_m_s2) << "t = " << t;
+  }
+  p.max_thrust_acceleration_m_s2 = 5.0;  // cannot even hover
+  EXPECT_MESSAGE(LocalTrajectoryOptimizer{p}, "max_thrust_acceleration_m_s2");
+}
+
 TEST(LocalTrajectoryTest, MinimumJerkHasItsOwnHead) {
   const ObstacleWorld world = spinner::testing::WallWithGap();
   OccupancyMap map(spinner::testing::TestMapParams());
