@@ -51,7 +51,14 @@ const std::vector<std::pair<std::string, std::string>> kFigures = {
     {"real_time_factor", "real_time_factor"},
 };
 
+// The shortest text that reads back to v (0.1, not 0.10000000000000001).
 std::string Number(double v) {
+  for (int precision = 1; precision < 17; ++precision) {
+    std::ostringstream os;
+    os.precision(precision);
+    os << v;
+    if (std::stod(os.str()) == v) return os.str();
+  }
   std::ostringstream os;
   os.precision(17);
   os << v;

@@ -74,7 +74,7 @@ onboard_map:                             # systems/mapping/onboard_map.h, with e
   enabled: false                         # the occupancy map the LIO's frames build (no planner reads it yet)
   resolution_m: 0.2
   window_size_m: [40.0, 40.0, 10.0]      # the rolling window around the vehicle
-  inflation_radius_m: 0.35               # the vehicle's radius (0.25 m) and a margin
+  inflation_radius_m: 0.45               # the vehicle's radius (0.19 m) + voxel quantization (0.17 m) + tracking
 planner:                                 # systems/planning/local_planner.h: when a mission plans on the map
   horizon_m: 10.0                        # the local goal's distance
   replan_period_s: 0.1                   # >= 10 Hz, and at once when new occupancy hits the plan
