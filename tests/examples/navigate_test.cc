@@ -36,11 +36,11 @@ TEST(NavigateExampleTest, AShortForestMissionOnItsOwnMapReachesItsGoalWithoutCol
   EXPECT_FALSE(r.at("collision").get<bool>());
   EXPECT_TRUE(r.at("success").get<bool>());
   // Bounds at about twice (half, for what must stay high) the measured figures. This run
-  // (seed 1, forest seed 3) measured: reached in 12.7 s (2 s of hover included) over 14.4 m,
-  // min clearance 0.41 m, ATE 0.0062 m, 43 plans, 1 failure, no braking stop.
-  EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.2);
+  // (seed 1, forest seed 3) measured: reached in 12.5 s (2 s of hover included) over 14.5 m,
+  // min clearance 0.55 m, ATE 0.0064 m, 34 plans, 9 attempts that found none, no braking stop.
+  EXPECT_GT(r.at("min_clearance_m").get<double>(), 0.27);
   EXPECT_LT(r.at("ate_rmse_m").get<double>(), 0.013);
-  EXPECT_GT(r.at("planner").at("replans").get<double>(), 21.0);
+  EXPECT_GT(r.at("planner").at("replans").get<double>(), 17.0);
   EXPECT_LT(r.at("duration_s").get<double>(), 25.0);
   EXPECT_LT(r.at("path_length_m").get<double>(), 29.0);  // the goal is ~15 m away
   EXPECT_EQ(r.at("goals").at("mission_complete").get<bool>(), true);
@@ -66,8 +66,8 @@ TEST(NavigateExampleTest, AShortCampaignFliesBothSensorsAsASweepAndAggregates) {
     const auto& d = r.at("campaign").at(sensor).at("d0_10");
     EXPECT_EQ(d.at("runs").get<int>(), 1) << sensor;
     EXPECT_EQ(d.at("crashed").get<int>(), 0) << sensor;
-    // Forest seed 3 with a goal 15 m east: both reach it without collision (measured: 12.7 s,
-    // 0.41 m of clearance spinning; the same route de-spun).
+    // Forest seed 3 with a goal 15 m east: both reach it without collision (measured spinning:
+    // 12.5 s, 0.55 m of clearance).
     EXPECT_EQ(d.at("success_rate").get<double>(), 1.0) << sensor;
     EXPECT_EQ(d.at("collisions").get<int>(), 0) << sensor;
     EXPECT_GT(d.at("worst_min_clearance_m").get<double>(), 0.2) << sensor;
