@@ -104,6 +104,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
         if (d2 <= r2) inflation_offsets_.push_back({dx, dy, dz});
       }
   inflation_offsets_.shrink_to_fit();
+  inflation_reach_ = r;
 
   const std::size_t voxels = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
   log_odds_.assign(voxels, 0.0f);
@@ -294,15 +295,6 @@ void OccupancyMap::AddInflation(const VoxelKey& k, int delta) {
   }
 }
 
-int OccupancyMap::CountOccupiedWithinInflation(const VoxelKey& k) const {
-  int count = 0;
-  for (const Offset& o : inflation_offsets_) {
-    const VoxelKey q{k.x + o.dx, k.y + o.dy, k.z + o.dz};
-    if (InWindow(q) && IsOccupiedValue(log_odds_[Slot(q)])) ++count;
-  }
-  return count;
-}
-
 void OccupancyMap::Recenter(const Eigen::Vector3d& center_W) {
   const double res = params_.resolution_m;
   if (!center_W.allFinite() || (center_W.cwiseAbs() / res).maxCoeff() >= kMaxKey - 2e6) {
@@ -336,10 +328,36 @@ void OccupancyMap::Recenter(const Eigen::Vector3d& center_W) {
   });
   SetOrigin(next);
   // Entering voxels (in the slots just cleared): unknown, with the counter of the occupied
-  // voxels of the new window around them.
-  ForEachKeyInDifference(new_lo, new_hi, old_lo, old_hi, [&](const VoxelKey& k) {
-    inflation_[Slot(k)] = static_cast<std::uint16_t>(CountOccupiedWithinInflation(k));
-  });
+  // voxels of the new window around them -- all of them in the kept part (old and new), and
+  // within the inflation's reach R of the entering slabs. So the counters start at 0 and every
+  // occupied voxel of that band stamps +1 on the entering voxels among its offsets: a read per
+  // band voxel and a stamp per occupied one, rather than every offset of every entering voxel.
+  ForEachKeyInDifference(new_lo, new_hi, old_lo, old_hi, [&](const VoxelKey& k) { inflation_[Slot(k)] = 0; });
+  std::array<int, 3> kept_lo, kept_hi, inner_lo, inner_hi;
+  bool inner_empty = false;
+  for (int i = 0; i < 3; ++i) {
+    kept_lo[i] = std::max(old_lo[i], new_lo[i]);
+    kept_hi[i] = std::min(old_hi[i], new_hi[i]);
+    inner_lo[i] = new_lo[i] < old_lo[i] ? kept_lo[i] + inflation_reach_ : kept_lo[i];
+    inner_hi[i] = new_hi[i] > old_hi[i] ? kept_hi[i] - inflation_reach_ : kept_hi[i];
+    inner_empty |= inner_lo[i] >= inner_hi[i];
+  }
+  const auto in_old = [&](const VoxelKey& q) {
+    return q.x >= old_lo[0] && q.x < old_hi[0] && q.y >= old_lo[1] && q.y < old_hi[1] && q.z >= old_lo[2] &&
+           q.z < old_hi[2];
+  };
+  const auto stamp = [&](const VoxelKey& k) {
+    if (!IsOccupiedValue(log_odds_[Slot(k)])) return;
+    for (const Offset& o : inflation_offsets_) {
+      const VoxelKey q{k.x + o.dx, k.y + o.dy, k.z + o.dz};
+      if (InWindow(q) && !in_old(q)) ++inflation_[Slot(q)];
+    }
+  };
+  if (inner_empty) {
+    ForEachKey(kept_lo, kept_hi, stamp);
+  } else {
+    ForEachKeyInDifference(kept_lo, kept_hi, inner_lo, inner_hi, stamp);
+  }
 }
 
 OccupancyMap::State OccupancyMap::At(const Eigen::Vector3d& p_W) const {

@@ -48,8 +48,11 @@
 /// scan and O(inflation offsets) per occupancy flip; no allocation.
 ///
 /// ## Recenter
-/// Cost O(voxels leaving x inflation offsets): a shift by one voxel in x moves a slab
-/// of n_y n_z voxels; a jump farther than the window clears everything (O(voxels)).
+/// The voxels that leave are cleared (the occupied ones withdraw their inflation); those that
+/// enter start unknown, their counters stamped by the occupied voxels of the band within the
+/// inflation's reach of them. Cost O(voxels leaving + voxels of that band + occupied ones x
+/// inflation offsets): a shift by one voxel in x moves a slab of n_y n_z voxels; a jump
+/// farther than the window clears everything (O(voxels)).
 ///
 /// ## States
 /// occupied: L >= occupied_threshold;  free: L <= free_threshold;  unknown: in
@@ -173,7 +176,6 @@ class OccupancyMap {
   // end_inside: key(end) is in the window (then no voxel of the segment needs a check).
   void InsertRay(const Eigen::Vector3d& origin, bool origin_inside, const Eigen::Vector3d& end, bool end_inside);
   void AddInflation(const VoxelKey& k, int delta);
-  int CountOccupiedWithinInflation(const VoxelKey& k) const;
   void SetOrigin(const VoxelKey& origin);
 
   OccupancyMapParams params_;
@@ -187,6 +189,7 @@ class OccupancyMap {
   std::vector<std::uint64_t> miss_bits_, hit_bits_;  // the frame's flags, a bit per slot
   std::vector<std::uint64_t> at_min_bits_;           // L == log_odds_min, a bit per slot
   std::vector<Offset> inflation_offsets_;
+  int inflation_reach_ = 0;  // the offsets' largest |d| per axis, voxels
   std::uint64_t version_ = 0;
 };
 

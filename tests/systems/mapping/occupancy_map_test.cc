@@ -314,6 +314,25 @@ TEST(OccupancyMap, InflationAndDistanceMatchBruteForce) {
   ExpectInflationAndDistanceMatchBruteForce(map, 2);
 }
 
+// Recentering stamps the entering voxels' counters from the occupied voxels within reach
+// (the inflation's offsets up to 2 voxels here): exact against brute force after moves in
+// every direction, by one voxel and by several.
+TEST(OccupancyMap, InflationStaysExactAcrossMovesWithAWiderRadius) {
+  OccupancyMapParams params = SmallWindow();
+  params.inflation_radius_m = 0.45;
+  OccupancyMap map(params);
+  const Room room;
+  for (const Eigen::Vector3d& o : Poses()) map.InsertFrame(o, Scan(room, o, 3000, 21));
+  ExpectInflationAndDistanceMatchBruteForce(map, 5);
+  unsigned seed = 6;
+  for (const Eigen::Vector3d& c : {Eigen::Vector3d(0.2, 0.0, 0.0), Eigen::Vector3d(-0.41, 0.63, -0.2),
+                                   Eigen::Vector3d(1.3, -0.9, 0.65), Eigen::Vector3d(-1.7, 1.1, 0.0),
+                                   Eigen::Vector3d(0.0, 0.0, 0.0)}) {
+    map.Recenter(c);
+    ExpectInflationAndDistanceMatchBruteForce(map, seed++);
+  }
+}
+
 TEST(OccupancyMap, RollingWindowKeepsMemoryAndForgetsWhatLeft) {
   const OccupancyMapParams params = SmallWindow();
   OccupancyMap map(params);
