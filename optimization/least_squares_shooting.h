@@ -39,6 +39,7 @@
 /// Solve(&warm) starts from `warm` (x_0 replaced by x_init, inputs clamped to the bounds);
 /// Shift() moves a solution forward in time by a (fractional) number of stages.
 
+#include <algorithm>
 #include <limits>
 #include <random>
 #include <stdexcept>
@@ -98,7 +99,10 @@ class LeastSquaresShootingOcp {
   const NlpProblem& problem() const { return problem_; }
   const Model& model() const { return discretization_.model(); }
   /// For model parameters that change between solves (e.g. a measured disturbance).
-  Model& mutable_model() { return discretization_.mutable_model(); }
+  Model& mutable_model() {
+    ++generation_;
+    return discretization_.mutable_model();
+  }
   const ShootingDiscretization<Model>& discretization() const { return discretization_; }
 
   void SetInitialState(const StateVector& x_init) {
@@ -116,6 +120,7 @@ class LeastSquaresShootingOcp {
       throw std::invalid_argument("SetParameters: stage " + std::to_string(k) +
                                   " parameters are not finite");
     params_[static_cast<size_t>(k)] = p;
+    ++generation_;
   }
   void SetWeights(const Vector<double, NY>& w, const Vector<double, NYN>& w_terminal) {
     if ((w.array() < 0).any() || (w_terminal.array() < 0).any() || !w.allFinite() ||
@@ -123,6 +128,7 @@ class LeastSquaresShootingOcp {
       throw std::invalid_argument("SetWeights: weights must be finite and >= 0");
     w_ = w;
     w_n_ = w_terminal;
+    ++generation_;
   }
   void SetInputBounds(const InputVector& lower, const InputVector& upper) {
     if ((lower.array() > upper.array()).any() || lower.hasNaN() || upper.hasNaN())
@@ -142,6 +148,7 @@ class LeastSquaresShootingOcp {
   /// Solves from `warm_start` (a previous, shifted solution) or, if null, cold (every state
   /// x_init, every input the guess).
   Result Solve(const NlpResult* warm_start = nullptr) {
+    ++generation_;  // e.g. a model changed through a reference kept from mutable_model()
     problem_.g_lower.template head<NX>() = x_init_;
     problem_.g_upper.template head<NX>() = x_init_;
     const InputVector u0 = u_guess_.cwiseMax(u_lower_).cwiseMin(u_upper_);
@@ -277,15 +284,14 @@ class LeastSquaresShootingOcp {
       return f + 0.5 * r.cwiseProduct(w_n_).dot(r);
     };
     problem_.gradient = [this, n_stages](const ConstVectorRef& z, VectorRef g) {
-      Eigen::Matrix<double, NY, NZ> jac;
+      const ResidualJacobians& rj = EvalResidualJacobians(z);
       for (int k = 0; k < n_stages; ++k) {
-        const Vector<double, NY> r = EvalWithJacobian<NZ, NY>(StageFunction(k), Z(z, k), &jac);
-        g.template segment<NZ>(k * NZ) = jac.transpose() * r.cwiseProduct(w_);
+        const auto& jac = rj.stage_jac[static_cast<size_t>(k)];
+        g.template segment<NZ>(k * NZ) =
+            jac.transpose() * rj.stage_r[static_cast<size_t>(k)].cwiseProduct(w_);
       }
-      Eigen::Matrix<double, NYN, NX> jac_n;
-      const StateVector xn = X(z, n_stages);
-      const Vector<double, NYN> r = EvalWithJacobian<NX, NYN>(TerminalFunction(), xn, &jac_n);
-      g.template segment<NX>(n_stages * NZ) = jac_n.transpose() * r.cwiseProduct(w_n_);
+      g.template segment<NX>(n_stages * NZ) =
+          rj.terminal_jac.transpose() * rj.terminal_r.cwiseProduct(w_n_);
     };
     problem_.constraints = [this, n_stages](const ConstVectorRef& z, VectorRef g) {
       g.template head<NX>() = X(z, 0);
@@ -314,10 +320,11 @@ class LeastSquaresShootingOcp {
     problem_.hessian = [this, n_stages, exact](const ConstVectorRef& z, double s,
                                                const ConstVectorRef& lambda, VectorRef v) {
       int e = 0;
-      Eigen::Matrix<double, NY, NZ> jac;
+      const ResidualJacobians& rj = EvalResidualJacobians(z);
       for (int k = 0; k < n_stages; ++k) {
         const StageVector zk = Z(z, k);
-        const Vector<double, NY> r = EvalWithJacobian<NZ, NY>(StageFunction(k), zk, &jac);
+        const Vector<double, NY>& r = rj.stage_r[static_cast<size_t>(k)];
+        const Eigen::Matrix<double, NY, NZ>& jac = rj.stage_jac[static_cast<size_t>(k)];
         Eigen::Matrix<double, NZ, NZ> h = s * (jac.transpose() * w_.asDiagonal() * jac);
         if (exact) {
           const Vector<double, NY> wr = s * w_.cwiseProduct(r);
@@ -327,9 +334,9 @@ class LeastSquaresShootingOcp {
         }
         for (const auto& [a, b] : stage_pattern_) v[e++] = h(a, b);
       }
-      Eigen::Matrix<double, NYN, NX> jac_n;
       const StateVector xn = X(z, n_stages);
-      const Vector<double, NYN> r = EvalWithJacobian<NX, NYN>(TerminalFunction(), xn, &jac_n);
+      const Vector<double, NYN>& r = rj.terminal_r;
+      const Eigen::Matrix<double, NYN, NX>& jac_n = rj.terminal_jac;
       Eigen::Matrix<double, NX, NX> h = s * (jac_n.transpose() * w_n_.asDiagonal() * jac_n);
       if (exact) {
         const Vector<double, NYN> wr = s * w_n_.cwiseProduct(r);
@@ -339,10 +346,40 @@ class LeastSquaresShootingOcp {
     };
   }
 
+  // The residuals and their Jacobians at one z: the gradient and the Hessian (which Ipopt
+  // evaluates at the same point) share them. Keyed on z bitwise and on a generation count
+  // that every change of the parameters or the model bumps.
+  struct ResidualJacobians {
+    Eigen::VectorXd z;
+    long generation = -1;
+    std::vector<Vector<double, NY>> stage_r;
+    std::vector<Eigen::Matrix<double, NY, NZ>> stage_jac;
+    Vector<double, NYN> terminal_r;
+    Eigen::Matrix<double, NYN, NX> terminal_jac;
+  };
+  const ResidualJacobians& EvalResidualJacobians(const ConstVectorRef& z) const {
+    ResidualJacobians& c = residual_cache_;
+    if (c.generation == generation_ && c.z.size() == z.size() &&
+        std::equal(z.data(), z.data() + z.size(), c.z.data()))
+      return c;
+    const int n_stages = num_stages();
+    c.stage_r.resize(static_cast<size_t>(n_stages));
+    c.stage_jac.resize(static_cast<size_t>(n_stages));
+    for (int k = 0; k < n_stages; ++k)
+      c.stage_r[static_cast<size_t>(k)] = EvalWithJacobian<NZ, NY>(
+          StageFunction(k), Z(z, k), &c.stage_jac[static_cast<size_t>(k)]);
+    c.terminal_r = EvalWithJacobian<NX, NYN>(TerminalFunction(), X(z, n_stages), &c.terminal_jac);
+    c.z = z;
+    c.generation = generation_;
+    return c;
+  }
+
   MultipleShootingOptions options_;
   ShootingDiscretization<Model> discretization_;
   NlpSolver solver_;
   NlpProblem problem_;
+  mutable ResidualJacobians residual_cache_;
+  long generation_ = 0;
   StateVector x_init_;
   InputVector u_guess_, u_lower_, u_upper_;
   std::vector<ParameterVector> params_;

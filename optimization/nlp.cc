@@ -131,6 +131,9 @@ class Adapter final : public Ipopt::TNLP {
     warm_ = warm;
     out_ = out;
     error_.clear();
+    // The problem's parameters (references, bounds, model) may have changed since.
+    grad_cache_.Clear();
+    jac_cache_.Clear();
   }
   /// The wall-clock deadline of the coming solve.
   void set_deadline(std::chrono::steady_clock::time_point deadline) {
@@ -185,8 +188,18 @@ class Adapter final : public Ipopt::TNLP {
     return Guard("objective", [&] { obj_value = p_->objective(ConstMap(x, n)); });
   }
 
+  // The gradient and the Jacobian are kept for the x they were evaluated at: Ipopt 3.11's
+  // gradient-based NLP scaling evaluates both at the start point through the TNLP directly,
+  // and the first iteration evaluates them there again (OrigIpoptNLP's own cache does not see
+  // the scaling's call). A bitwise-equal x returns the stored values.
   bool eval_grad_f(Index n, const Number* x, bool, Number* grad_f) override {
-    return Guard("gradient", [&] { p_->gradient(ConstMap(x, n), Map(grad_f, n)); });
+    if (grad_cache_.Hit(x, n)) {
+      Map(grad_f, n) = grad_cache_.values;
+      return true;
+    }
+    const bool ok = Guard("gradient", [&] { p_->gradient(ConstMap(x, n), Map(grad_f, n)); });
+    if (ok) grad_cache_.Store(x, n, grad_f, n);
+    return ok;
   }
 
   bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
@@ -204,7 +217,14 @@ class Adapter final : public Ipopt::TNLP {
       return true;
     }
     if (nele_jac == 0) return true;
-    return Guard("jacobian", [&] { p_->jacobian(ConstMap(x, n), Map(values, nele_jac)); });
+    if (jac_cache_.Hit(x, n)) {
+      Map(values, nele_jac) = jac_cache_.values;
+      return true;
+    }
+    const bool ok =
+        Guard("jacobian", [&] { p_->jacobian(ConstMap(x, n), Map(values, nele_jac)); });
+    if (ok) jac_cache_.Store(x, n, values, nele_jac);
+    return ok;
   }
 
   bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index m, const Number* lambda,
@@ -247,7 +267,23 @@ class Adapter final : public Ipopt::TNLP {
     return false;
   }
 
+  // Values of a callback at one x (see eval_grad_f).
+  struct EvalCache {
+    Eigen::VectorXd x, values;
+    bool valid = false;
+    bool Hit(const Number* x_in, Index n) const {
+      return valid && x.size() == n && std::equal(x_in, x_in + n, x.data());
+    }
+    void Store(const Number* x_in, Index n, const Number* v, Index size) {
+      x = ConstMap(x_in, n);
+      values = ConstMap(v, size);
+      valid = true;
+    }
+    void Clear() { valid = false; }
+  };
+
   const NlpProblem* p_;
+  EvalCache grad_cache_, jac_cache_;
   const NlpResult* warm_;
   NlpResult* out_;
   std::string error_;
