@@ -106,6 +106,11 @@ struct Nmpc::Workspace {
     o.solver.integer_options["mumps_permuting_scaling"] = 0;
     o.solver.integer_options["mumps_scaling"] = 0;
     o.solver.check_start_point = false;
+    // Iterative refinement only when Ipopt's residual test asks for it (residual_ratio_max),
+    // not one forced step per solve: one MUMPS back-solve fewer per iteration, ~8 % of a
+    // warm solve (callgrind, bench_nmpc). The steps change at the linear solve's round-off;
+    // the forest navigate mission's tracking figures are unchanged to 1e-5 m.
+    o.solver.integer_options["min_refinement_steps"] = 0;
     auto ocp = std::make_unique<Ocp>(nmpc.model_, o);
     Eigen::Matrix<double, NmpcModel::NY, 1> w;
     w << p.q_position, p.q_tilt, p.q_velocity, p.q_tilt_rate, p.q_thrust;
