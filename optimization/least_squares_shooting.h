@@ -141,6 +141,8 @@ class LeastSquaresShootingOcp {
 
   /// The wall-clock limit of later solves (see NlpSolver::set_max_time).
   void set_max_time(double seconds) { solver_.set_max_time(seconds); }
+  /// The iteration limit of later solves (see NlpSolver::set_max_iterations).
+  void set_max_iterations(int iterations) { solver_.set_max_iterations(iterations); }
 
   /// The cost at a point of the NLP layout (for tests and diagnostics).
   double Cost(const Eigen::VectorXd& z) const { return problem_.objective(z); }

@@ -371,6 +371,13 @@ void NlpSolver::set_max_time(double seconds) {
   options_.max_time_s = seconds;
 }
 
+void NlpSolver::set_max_iterations(int iterations) {
+  if (iterations < 1)
+    throw std::invalid_argument("NlpSolver::set_max_iterations: " + std::to_string(iterations) +
+                                "; it must be >= 1");
+  options_.max_iterations = iterations;
+}
+
 NlpResult NlpSolver::Solve(const NlpProblem& problem, const NlpResult* warm_start) {
   const auto t0 = std::chrono::steady_clock::now();
   problem.Validate();
@@ -424,6 +431,7 @@ NlpResult NlpSolver::Solve(const NlpProblem& problem, const NlpResult* warm_star
 
   Ipopt::OptionsList& o = *impl_->app->Options();
   o.SetStringValue("hessian_approximation", problem.hessian ? "exact" : "limited-memory");
+  o.SetIntegerValue("max_iter", options_.max_iterations);
   if (warm_start) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("warm_start_bound_push", 1e-9);

@@ -133,6 +133,8 @@ class NlpSolver {
 
   /// Changes the wall-clock limit of later solves (> 0; NlpSolverOptions::max_time_s).
   void set_max_time(double seconds);
+  /// Changes the iteration limit of later solves (>= 1; NlpSolverOptions::max_iterations).
+  void set_max_iterations(int iterations);
 
   const NlpSolverOptions& get_options() const { return options_; }
 

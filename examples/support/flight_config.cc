@@ -37,6 +37,9 @@ constexpr const char* kYaml = R"(controller:
     # have lost); 0: one period (real time, spinner-fly's default).
     max_solve_time_s: 0.5
     max_iterations: 30
+    # Opt-in: use a warm solve stopped by max_iterations as the plan (real-time-iteration
+    # style, e.g. with max_iterations 1-2) instead of falling back; false: converged solves only.
+    accept_iteration_limit: false
     tolerance: 1.0e-4                    # Ipopt tol (acceptable at 100x)
     model_spin_rate_rad_s: 9.3           # the model's yaw damping from this spin (30 mm plates)
     q_position: [100.0, 100.0, 800.0]    # Table III
@@ -252,6 +255,7 @@ diagrams::FlightStackParams LoadFlightStackParams(const study::Config& c,
   n.exact_hessian = c.GetBool("controller.nmpc.exact_hessian");
   n.max_solve_time_s = c.GetDouble("controller.nmpc.max_solve_time_s");
   n.max_iterations = WholeNumber(c, "controller.nmpc.max_iterations");
+  n.accept_iteration_limit = c.GetBool("controller.nmpc.accept_iteration_limit");
   n.tolerance = c.GetDouble("controller.nmpc.tolerance");
   n.q_position = Fixed<3>(c, "controller.nmpc.q_position");
   n.q_tilt = Fixed<2>(c, "controller.nmpc.q_tilt");

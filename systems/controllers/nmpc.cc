@@ -233,9 +233,18 @@ void Nmpc::Update(const Context& context, State* state) const {
       if (plan.valid) ocp.Shift(&plan.solution, shift_stages);
       // A cold solve (the first, before take-off on a real vehicle) may take longer.
       ocp.set_max_time(plan.valid ? time_limit_s_ : kColdSolveTimeFactor * time_limit_s_);
+      if (params_.accept_iteration_limit)  // the plan to iterate on must first converge
+        ocp.set_max_iterations(plan.valid ? params_.max_iterations
+                                          : std::max(params_.max_iterations,
+                                                     kColdSolveMinIterations));
       const Ocp::Result result = ocp.Solve(plan.valid ? &plan.solution : nullptr);
       out[6 + NmpcStats::kSolveMs] = result.nlp.solve_time_ms;
-      if (result.nlp.success() && result.nlp.x.allFinite()) {
+      const bool accepted =
+          result.nlp.success() ||
+          (params_.accept_iteration_limit && plan.valid &&
+           result.nlp.status == optimization::NlpStatus::kMaxIterations);
+      if (accepted && result.nlp.x.size() == ocp.problem().num_variables &&
+          result.nlp.x.allFinite()) {
         plan.solution = result.nlp;
         plan.valid = true;
         u0 = result.u.front();

@@ -25,7 +25,8 @@
 ///   solve the OCP of nmpc_model.h: warm from the previous plan shifted by
 ///         (1 / rate_hz) / dt stages (primal and dual; least_squares_shooting.h), cold with
 ///         hover inputs on the very first update or when there is no plan to shift
-///   success (Ipopt solved or acceptable): u_0 of the new plan; it becomes the plan
+///   success (Ipopt solved or acceptable; or, with accept_iteration_limit, a warm solve
+///         stopped at max_iterations): u_0 of the new plan; it becomes the plan
 ///   otherwise (infeasible, iteration or time limit, evaluation error): ++failures; u_0 of
 ///         the shifted previous plan, which becomes the plan (or hover thrusts if none)
 ///   thrusts = clamp(u_0, u_min, u_max);  wdot_ref = dw_B/dt of the model at (x, thrusts)
@@ -81,6 +82,13 @@ struct NmpcParams {
   // Solver.
   double max_solve_time_s = 0.0;  ///< CPU time limit per solve; 0: one period
   int max_iterations = 30;
+  /// Opt-in real-time-iteration style: a warm solve that stops at max_iterations (Ipopt's
+  /// Maximum_Iterations_Exceeded, finite point) is used as the plan instead of falling back
+  /// to the shifted previous one (status kMaxIterations, not counted as a failure). With a
+  /// small max_iterations (1-2) this bounds the work per update; the cold solve must still
+  /// converge (with at least kColdSolveMinIterations). Default false: the paper's converged
+  /// NMPC.
+  bool accept_iteration_limit = false;
   double tolerance = 1e-4;         ///< Ipopt tol (acceptable at 100x)
 };
 
@@ -101,6 +109,8 @@ struct NmpcStats {
 class Nmpc final : public LeafSystem {
  public:
   static constexpr double kColdSolveTimeFactor = 20.0;
+  /// With accept_iteration_limit, the cold solve's iteration limit is at least this.
+  static constexpr int kColdSolveMinIterations = 30;
 
   /// @throws std::invalid_argument as ValidateVehicleModel and ValidateNmpcParams.
   Nmpc(const vehicle::VehicleModel& model, const NmpcParams& params);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -457,6 +458,36 @@ TEST(NmpcTest, ConvergesOnItsOwnModelFromAnOffsetHover) {
   // The plan starts at the current state.
   const auto plan = loop.nmpc->GetPlannedStates(c);
   ASSERT_EQ(plan.size(), static_cast<size_t>(p.horizon_stages + 1));
+}
+
+// accept_iteration_limit (opt-in): one Ipopt iteration per warm solve, each used as the plan
+// (status max_iterations, not a failure); the cold solve still converges. The loop still
+// settles on its own model.
+TEST(NmpcTest, AcceptIterationLimitUsesOneIterationPerWarmSolveAndConverges) {
+  NmpcParams p = TestParams();
+  p.max_iterations = 1;
+  p.accept_iteration_limit = true;
+  const double wz = SteadyYawRate(NmpcModel(Vehicle(), p.yaw_damping_n_m_s));
+  const Vector3d target(0.0, 0.0, 1.0);
+  const Vector3d offset = 0.5 * Vector3d(0.6, -0.6, 0.5).normalized();
+  const ClosedLoop loop = MakeClosedLoop(p, HoverState(target + offset, wz, 0.4), target);
+  Simulator sim(*loop.diagram);
+  double max_iterations_seen = 0.0;
+  for (int i = 1; i <= 300; ++i) {
+    sim.AdvanceTo(0.01 * i);
+    const Context& c = loop.diagram->GetSubsystemContext(*loop.nmpc, sim.get_context());
+    const Eigen::VectorXd stats = loop.nmpc->get_stats_output_port().Eval(c);
+    if (i > 1) max_iterations_seen = std::max(max_iterations_seen, stats[NmpcStats::kIterations]);
+  }
+  const Context& pc = loop.diagram->GetSubsystemContext(*loop.plant, sim.get_context());
+  const State13 x = pc.get_continuous_state_vector();
+  const Context& c = loop.diagram->GetSubsystemContext(*loop.nmpc, sim.get_context());
+  const Eigen::VectorXd stats = loop.nmpc->get_stats_output_port().Eval(c);
+  EXPECT_EQ(stats[NmpcStats::kSolves], 300.0);
+  EXPECT_EQ(stats[NmpcStats::kFailures], 0.0);
+  EXPECT_LE(max_iterations_seen, 1.0);
+  EXPECT_LT((S::Position(x) - target).norm(), 0.02) << "position error after 3 s";
+  EXPECT_LT(S::Velocity(x).norm(), 0.05) << "speed after 3 s";
 }
 
 TEST(NmpcTest, ValidateNmpcParamsNamesTheField) {
