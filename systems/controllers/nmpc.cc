@@ -106,6 +106,11 @@ struct Nmpc::Workspace {
     o.solver.integer_options["mumps_permuting_scaling"] = 0;
     o.solver.integer_options["mumps_scaling"] = 0;
     o.solver.check_start_point = false;
+    // Iterative refinement only when Ipopt's residual test asks for it (residual_ratio_max),
+    // not one forced step per solve: one MUMPS back-solve fewer per iteration, ~8 % of a
+    // warm solve (callgrind, bench_nmpc). The steps change at the linear solve's round-off;
+    // the forest navigate mission's tracking figures are unchanged to 1e-5 m.
+    o.solver.integer_options["min_refinement_steps"] = 0;
     auto ocp = std::make_unique<Ocp>(nmpc.model_, o);
     Eigen::Matrix<double, NmpcModel::NY, 1> w;
     w << p.q_position, p.q_tilt, p.q_velocity, p.q_tilt_rate, p.q_thrust;
@@ -228,9 +233,18 @@ void Nmpc::Update(const Context& context, State* state) const {
       if (plan.valid) ocp.Shift(&plan.solution, shift_stages);
       // A cold solve (the first, before take-off on a real vehicle) may take longer.
       ocp.set_max_time(plan.valid ? time_limit_s_ : kColdSolveTimeFactor * time_limit_s_);
+      if (params_.accept_iteration_limit)  // the plan to iterate on must first converge
+        ocp.set_max_iterations(plan.valid ? params_.max_iterations
+                                          : std::max(params_.max_iterations,
+                                                     kColdSolveMinIterations));
       const Ocp::Result result = ocp.Solve(plan.valid ? &plan.solution : nullptr);
       out[6 + NmpcStats::kSolveMs] = result.nlp.solve_time_ms;
-      if (result.nlp.success() && result.nlp.x.allFinite()) {
+      const bool accepted =
+          result.nlp.success() ||
+          (params_.accept_iteration_limit && plan.valid &&
+           result.nlp.status == optimization::NlpStatus::kMaxIterations);
+      if (accepted && result.nlp.x.size() == ocp.problem().num_variables &&
+          result.nlp.x.allFinite()) {
         plan.solution = result.nlp;
         plan.valid = true;
         u0 = result.u.front();
