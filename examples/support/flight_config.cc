@@ -74,7 +74,7 @@ lio:                                     # systems/estimators/lio_filter.h
   min_range_m: 0.4
   max_range_m: 40.0
 onboard_map:                             # systems/mapping/onboard_map.h, with estimator: lio
-  enabled: false                         # the occupancy map the LIO's frames build (no planner reads it yet)
+  enabled: false                         # the occupancy map the LIO's frames build (spinner-navigate's onboard planner turns it on)
   resolution_m: 0.2
   window_size_m: [40.0, 40.0, 10.0]      # the rolling window around the vehicle
   inflation_radius_m: 0.45               # the vehicle's radius (0.19 m) + voxel quantization (0.17 m) + tracking
