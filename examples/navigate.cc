@@ -169,6 +169,7 @@ struct NavigateConfig {
 // The world of a mission: the scene, the start, the goals (onboard) or the route (oracle).
 struct World {
   examples::BuiltScene built;
+  std::unique_ptr<examples::SceneClearance> truth;  // the judge's exact distances, built once
   Eigen::Vector3d start = Eigen::Vector3d::Zero();
   Eigen::Matrix3Xd goals;      // the sparse goals, the start excluded
   Eigen::Matrix3Xd waypoints;  // the oracle's route, the start included
@@ -195,11 +196,14 @@ Eigen::Vector3d FreeGoal(const examples::SceneClearance& truth, const physics::F
                            " m clear of the forest");
 }
 
-World MakeWorld(const NavigateConfig& c, const std::string& scene_name) {
-  World w;
+// On the heap, so that the scene never moves: the judge's SceneClearance keeps its address.
+std::unique_ptr<const World> MakeWorld(const NavigateConfig& c, const std::string& scene_name) {
+  auto world = std::make_unique<World>();
+  World& w = *world;
   examples::SceneConfig scene = c.scene;
   scene.name = scene_name;
   w.built = examples::BuildScene(scene, c.forest_start);
+  w.truth = std::make_unique<examples::SceneClearance>(w.built.scene);
   if (scene_name == "garage") {
     w.start = c.garage_start;
     w.goals = Eigen::Map<const Eigen::Matrix3Xd>(c.garage_goals.data(), 3, c.garage_goals.size() / 3);
@@ -209,7 +213,7 @@ World MakeWorld(const NavigateConfig& c, const std::string& scene_name) {
     w.start = Eigen::Vector3d(c.forest_start.x(), c.forest_start.y(),
                               physics::ForestTerrainHeight(f, c.forest_start.x(), c.forest_start.y()) +
                                   c.route.altitude_m);
-    const examples::SceneClearance truth(w.built.scene);
+    const examples::SceneClearance& truth = *w.truth;
     const int n = static_cast<int>(c.forest_goals.size() / 2);
     w.goals.resize(3, n);
     for (int i = 0; i < n; ++i) {
@@ -221,7 +225,7 @@ World MakeWorld(const NavigateConfig& c, const std::string& scene_name) {
     }
     w.wind = c.forest_wind;
   }
-  return w;
+  return world;
 }
 
 struct Mission {
@@ -267,22 +271,21 @@ Mission Fly(const NavigateConfig& c, const World& world, examples::FlightParams 
   m.flight->Finish();
   if (c.onboard()) {
     const examples::PlannedMissionOutcome o = examples::EvaluatePlannedMission(
-        m.flight->trace(), world.goals, world.built.scene, c.goal_tolerance_m, c.vehicle_radius_m);
+        m.flight->trace(), world.goals, *world.truth, c.goal_tolerance_m, c.vehicle_radius_m);
     m.outcome = o.mission;
     m.reached = o.reached;
     m.collision = o.collision;
   } else {
-    m.outcome = examples::EvaluateMission(m.flight->trace(), *trajectory, world.waypoints, world.built.scene,
+    m.outcome = examples::EvaluateMission(m.flight->trace(), *trajectory, world.waypoints, *world.truth,
                                           c.tolerance_m);
     m.reached = m.outcome.complete;
     m.collision = m.outcome.min_clearance_m < c.vehicle_radius_m;
   }
   m.lio = m.flight->SummarizeLio(ply_path);
   if (const systems::mapping::OccupancyMap* map = m.flight->onboard_map()) {
-    const examples::SceneClearance truth(world.built.scene);
     for (const systems::mapping::VoxelKey& k : map->OccupiedVoxels()) {
       ++m.map_occupied;
-      m.map_on_surface += truth.Distance(map->CenterOf(k), 1.0) <= 0.3 ? 1 : 0;
+      m.map_on_surface += world.truth->Distance(map->CenterOf(k), 1.0) <= 0.3 ? 1 : 0;
     }
   }
   return m;
@@ -356,7 +359,8 @@ void Run(const study::StudyOptions& options, const NavigateConfig& c, study::Res
     return;
   }
   const std::string scene = c.study == "spin_rates" ? "garage" : c.scene.name;
-  const World world = MakeWorld(c, scene);
+  const std::unique_ptr<const World> made = MakeWorld(c, scene);
+  const World& world = *made;
   results->Set("scene", scene);
   results->Set("scene_seed", static_cast<long long>(c.scene.seed));
   if (scene == "forest") results->Set("density_trees_per_m2", c.scene.density_trees_per_m2);

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// MapCoverage: how much of the true obstacle surface near a flown route the onboard map
-/// caught (issue 15's "map coverage": the spinning tilted LiDAR against the de-spun one).
+/// caught (the campaign's "map coverage", examples/support/campaign.h: the spinning tilted
+/// LiDAR against the de-spun one).
 ///
 /// Definition, on the map's own voxels (keys systems::mapping::KeyOf at its resolution res,
 /// centres OccupancyMap::CenterOf):

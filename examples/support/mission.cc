@@ -30,28 +30,45 @@ MissionWorld MakeMissionWorld(const std::string& scene, const Eigen::Matrix3Xd& 
   return w;
 }
 
-MissionOutcome EvaluateMission(const FlightTrace& r, const systems::planning::Trajectory& trajectory,
-                               const Eigen::Matrix3Xd& waypoints, const physics::Scene& scene,
-                               double tolerance_m) {
-  MissionOutcome m;
-  const SceneClearance clearance(scene);
-  m.waypoint_miss_m.assign(static_cast<size_t>(waypoints.cols()), 1e9);
-  m.min_clearance_m = 1e9;
-  const double t0 = trajectory.start_time(), t1 = trajectory.end_time();
+namespace {
+
+// What both judges read from every sample: the clearance of the true position and each
+// waypoint's closest approach; and, at the end, the passed waypoints and the estimate's errors.
+void JudgeSamples(const FlightTrace& r, const Eigen::Matrix3Xd& waypoints, const SceneClearance& truth,
+                  MissionOutcome* m) {
+  m->waypoint_miss_m.assign(static_cast<size_t>(waypoints.cols()), 1e9);
+  m->min_clearance_m = 1e9;
   for (size_t k = 0; k < r.t.size(); ++k) {
     const Eigen::Vector3d p(r.true_x[k], r.true_y[k], r.true_z[k]);
-    m.clearance_m.push_back(clearance.Distance(p, 5.0));
-    m.min_clearance_m = std::min(m.min_clearance_m, m.clearance_m.back());
+    m->clearance_m.push_back(truth.Distance(p, 5.0));
+    m->min_clearance_m = std::min(m->min_clearance_m, m->clearance_m.back());
     for (Eigen::Index i = 0; i < waypoints.cols(); ++i) {
-      double& miss = m.waypoint_miss_m[static_cast<size_t>(i)];
+      double& miss = m->waypoint_miss_m[static_cast<size_t>(i)];
       miss = std::min(miss, (p - waypoints.col(i)).norm());
     }
+  }
+}
+
+void FinishOutcome(const FlightTrace& r, double tolerance_m, MissionOutcome* m) {
+  for (const double miss : m->waypoint_miss_m) m->waypoints_passed += miss <= tolerance_m ? 1 : 0;
+  m->ate_m = r.EstimationRms();
+  m->end_point_error_m = r.estimation_error.empty() ? 0.0 : r.estimation_error.back();
+  if (m->path_length_m >= 1.0) m->drift_pct = 100.0 * m->end_point_error_m / m->path_length_m;
+}
+
+}  // namespace
+
+MissionOutcome EvaluateMission(const FlightTrace& r, const systems::planning::Trajectory& trajectory,
+                               const Eigen::Matrix3Xd& waypoints, const SceneClearance& truth,
+                               double tolerance_m) {
+  MissionOutcome m;
+  JudgeSamples(r, waypoints, truth, &m);
+  const double t0 = trajectory.start_time(), t1 = trajectory.end_time();
+  for (size_t k = 0; k < r.t.size(); ++k) {
     if (r.t[k] >= t0 && r.t[k] <= t1) {
       m.max_tracking_error_m = std::max(m.max_tracking_error_m.value_or(0.0), r.tracking_error[k]);
     }
   }
-  for (const double miss : m.waypoint_miss_m) m.waypoints_passed += miss <= tolerance_m ? 1 : 0;
-  m.complete = m.waypoints_passed == static_cast<int>(waypoints.cols());
   // The reference's length over the flown part (sampled finely).
   const double end = r.t.empty() ? t0 : r.t.back();
   const double t_fly_end = std::clamp(end, t0, t1);
@@ -63,47 +80,35 @@ MissionOutcome EvaluateMission(const FlightTrace& r, const systems::planning::Tr
     prev = p;
   }
   m.duration_s = t_fly_end - t0;
-  m.ate_m = r.EstimationRms();
-  m.end_point_error_m = r.estimation_error.empty() ? 0.0 : r.estimation_error.back();
-  if (m.path_length_m >= 1.0) m.drift_pct = 100.0 * m.end_point_error_m / m.path_length_m;
+  FinishOutcome(r, tolerance_m, &m);
+  m.complete = m.waypoints_passed == static_cast<int>(waypoints.cols());
   return m;
 }
 
 PlannedMissionOutcome EvaluatePlannedMission(const FlightTrace& r, const Eigen::Matrix3Xd& goals,
-                                             const physics::Scene& scene, double tolerance_m,
+                                             const SceneClearance& truth, double tolerance_m,
                                              double vehicle_radius_m) {
   if (goals.cols() < 1) throw std::invalid_argument("EvaluatePlannedMission: no goals");
   PlannedMissionOutcome out;
   MissionOutcome& m = out.mission;
-  const SceneClearance clearance(scene);
-  m.waypoint_miss_m.assign(static_cast<size_t>(goals.cols()), 1e9);
-  m.min_clearance_m = 1e9;
+  JudgeSamples(r, goals, truth, &m);
   const Eigen::Vector3d last = goals.col(goals.cols() - 1);
   std::size_t end = r.t.size();
   for (size_t k = 0; k < r.t.size(); ++k) {
     const Eigen::Vector3d p(r.true_x[k], r.true_y[k], r.true_z[k]);
-    m.clearance_m.push_back(clearance.Distance(p, 5.0));
-    m.min_clearance_m = std::min(m.min_clearance_m, m.clearance_m.back());
-    for (Eigen::Index i = 0; i < goals.cols(); ++i) {
-      double& miss = m.waypoint_miss_m[static_cast<size_t>(i)];
-      miss = std::min(miss, (p - goals.col(i)).norm());
-    }
     m.max_tracking_error_m = std::max(m.max_tracking_error_m.value_or(0.0), r.tracking_error[k]);
     if (k > 0 && end == r.t.size()) {
       m.path_length_m += (p - Eigen::Vector3d(r.true_x[k - 1], r.true_y[k - 1], r.true_z[k - 1])).norm();
     }
     if (end == r.t.size() && (p - last).norm() <= tolerance_m) end = k;
   }
-  for (const double miss : m.waypoint_miss_m) m.waypoints_passed += miss <= tolerance_m ? 1 : 0;
   out.reached = end < r.t.size();
   m.complete = out.reached;
   m.truncated = !out.reached;
   out.reached_time_s = r.t.empty() ? 0.0 : r.t[std::min(end, r.t.size() - 1)];
   m.duration_s = r.t.empty() ? 0.0 : out.reached_time_s - r.t.front();
   out.collision = m.min_clearance_m < vehicle_radius_m;
-  m.ate_m = r.EstimationRms();
-  m.end_point_error_m = r.estimation_error.empty() ? 0.0 : r.estimation_error.back();
-  if (m.path_length_m >= 1.0) m.drift_pct = 100.0 * m.end_point_error_m / m.path_length_m;
+  FinishOutcome(r, tolerance_m, &m);
   return out;
 }
 

@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 
 #include "examples/support/forest_route.h"
+#include "examples/support/scene_clearance.h"
 #include "examples/support/simulated_flight.h"
 #include "spinner/physics/scene.h"
 #include "spinner/physics/wind_field.h"
@@ -61,8 +62,9 @@ struct MissionOutcome {
   std::optional<double> max_tracking_error_m, drift_pct;
 };
 
+/// `truth`: the scene's exact distances (SceneClearance, built once per world).
 MissionOutcome EvaluateMission(const FlightTrace& trace, const systems::planning::Trajectory& trajectory,
-                               const Eigen::Matrix3Xd& waypoints, const physics::Scene& scene,
+                               const Eigen::Matrix3Xd& waypoints, const SceneClearance& truth,
                                double tolerance_m);
 
 /// A mission the vehicle planned itself (the onboard planner), judged from the trace alone:
@@ -81,7 +83,7 @@ struct PlannedMissionOutcome {
   double reached_time_s = 0.0;
 };
 PlannedMissionOutcome EvaluatePlannedMission(const FlightTrace& trace, const Eigen::Matrix3Xd& goals,
-                                             const physics::Scene& scene, double tolerance_m,
+                                             const SceneClearance& truth, double tolerance_m,
                                              double vehicle_radius_m);
 
 /// The flight's files and figures, `tag` in every name: trajectories<tag>.csv (t, the
