@@ -153,10 +153,11 @@ void LocalPlanner::Update(const Context& context, State* state) const {
   const Trajectory& committed = *ps.committed.trajectory;
   const Eigen::Vector3d goal = goal_in.head<3>();
 
-  bool collision = false;
+  bool collision = false, checked = false;
   if (handle.version != ps.checked_map_version) {
     ps.checked_map_version = handle.version;
     collision = Collides(map, committed, t, params_.trajectory);
+    checked = true;
   }
   const bool goal_changed = !(goal == ps.goal);
   const bool ends_at_goal = (committed.Eval(committed.end_time()).position - goal).norm() < 1e-6;
@@ -182,7 +183,7 @@ void LocalPlanner::Update(const Context& context, State* state) const {
     status[kPlannerPlans] += 1;
   } else {
     status[kPlannerFailures] += 1;
-    if (Collides(map, committed, t, params_.trajectory)) {
+    if (checked ? collision : Collides(map, committed, t, params_.trajectory)) {  // this map, checked once
       next = std::make_shared<MincoTrajectory>(MakeBrakingTrajectory(head, params_.brake_deceleration_m_s2), ts);
       status[kPlannerBrakes] += 1;
     }
