@@ -20,9 +20,11 @@
 // fcu.first_frame_timeout_s is an error naming its address (exit status 1, nothing armed).
 // A gap in the FCU link (no frame for flight.link_timeout_s) is counted and flown through on
 // the last commands and estimate (the LIO runs on the Livox link); a gap beyond
-// flight.link_hold_s starts the landing; no frame for flight.link_cut_s, a landing not on the
-// ground flight.landing.timeout_s after its descent's end, SIGINT/SIGTERM or an exception cut
-// the motors where the vehicle is (the safe state sends their stop before exiting).
+// flight.link_hold_s starts the landing, and so does SIGINT/SIGTERM (the operator's end of the
+// flight: landing.cause "land requested"); no frame for flight.link_cut_s, a landing not on the
+// ground flight.landing.timeout_s after its descent's end, a second signal (or one before the
+// FCU was heard) or an exception cut the motors where the vehicle is (the safe state sends
+// their stop before exiting).
 //
 // results.json: stop_reason ("landed", "link lost", "landing timeout", "bad estimate",
 // "signal", ...), landing {started, cause, start_s, duration_s, touched_down}, cut {cause,
@@ -34,6 +36,7 @@
 // counters (every input a block dropped: examples/support/hardware_log.h); CSV of the estimate,
 // commands and link health at flight.sample_period_s.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -81,6 +84,7 @@ livox:                                   # the Mid-360 (Livox SDK2)
   bind_address: 127.0.0.1                # this host: the sockets bind it, and the sensor is told to send to it
   point_port: 56301                      # this host's point-data port (the SDK2's default)
   imu_port: 56401                        # this host's IMU port
+  receive_buffer_bytes: 4194304          # the point socket's kernel buffer: ~0.8 s of the Mid-360's datagrams while we are not scheduled
   control: true                          # before flying: discover the sensor, set its hosts and sampling; false: it streams already
   sensor_address: 127.0.0.1              # where the discovery goes: the sensor's IPv4, or a broadcast (255.255.255.255)
   discovery_port: 56000                  # the sensor's discovery port
@@ -151,6 +155,7 @@ struct FlyConfig {
     hw.livox_imu.bind_address = hw.livox_points.bind_address;
     l.Visit("point_port", &hw.livox_points.bind_port, port);
     l.Visit("imu_port", &hw.livox_imu.bind_port, port);
+    l.Visit("receive_buffer_bytes", &hw.livox_points.receive_buffer_bytes, Between(0, 1 << 30));
     l.Visit("control", &livox_control);
     systems::hardware::LivoxControlClientParams& lc = hw.livox_control;
     lc.bind_address = lc.host_address = hw.livox_points.bind_address;
@@ -237,10 +242,14 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   auto* watchdog = builder.AddNamedSystem<hardware::LinkWatchdog>("link_watchdog", wp);
   builder.Connect(v.link_health->get_link_health_output_port(), watchdog->get_link_health_input_port());
   // The flight's end: the supervisor lands, then cuts; a cut stops the executor (safe state).
+  // A signal asks it to land (the executor's on_signal, below, counts them).
+  std::atomic<int> signals{0};
   auto* supervisor = builder.AddNamedSystem<hardware::FlightSupervisor>(
-      "supervisor", c.supervisor, [&](double, hardware::FlightEndCause) {
+      "supervisor", c.supervisor,
+      [&](double, hardware::FlightEndCause) {
         if (executor_ptr != nullptr) executor_ptr->Stop();
-      });
+      },
+      [&signals] { return signals.load(std::memory_order_relaxed) > 0; });
   builder.Connect(v.link_health->get_link_health_output_port(), supervisor->get_link_health_input_port());
   builder.Connect(*stack.estimate, supervisor->get_estimate_input_port());
   builder.Connect(supervisor->get_trajectory_output_port(), stack.trajectory->get_trajectory_input_port());
@@ -261,6 +270,16 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   int stops_sent = 0;
   eo.safe_state = [motors, &stops_sent](const systems::Context& context, systems::StopReason) {
     for (int i = 0; i < 5; ++i) stops_sent += motors->SendStop(context.get_time()) ? 1 : 0;  // a datagram may be lost
+  };
+  // SIGINT/SIGTERM: the first lands (the supervisor's next update starts the descent); a
+  // second, or one while nothing flies yet (or any more), stops here (the safe state).
+  eo.on_signal = [&signals, supervisor, &diagram](const systems::Context& root, int) {
+    const int n = signals.fetch_add(1, std::memory_order_relaxed) + 1;
+    const double mode = supervisor->get_status_output_port().Eval(
+        diagram->GetSubsystemContext(*supervisor, root))[hardware::FlightSupervisor::kMode];
+    const bool airborne = mode == static_cast<double>(hardware::FlightMode::kFlying) ||
+                          mode == static_cast<double>(hardware::FlightMode::kLanding);
+    return n >= 2 || !airborne;
   };
   systems::RealtimeExecutor executor(*diagram, eo);
   executor_ptr = &executor;

@@ -370,9 +370,13 @@ StopReason RealtimeExecutor::Run() {
         async_->PublishDue(0.0);
       }
       if (options_.handle_signals && g_signal_received.load() != 0) {
-        stop_signal_ = g_signal_received.load();
-        Finish(StopReason::kSignal);
-        break;
+        const int signo = g_signal_received.exchange(0);
+        if (!options_.on_signal || options_.on_signal(*context_, signo)) {
+          stop_signal_ = signo;
+          Finish(StopReason::kSignal);
+          break;
+        }
+        continue;  // the application answers it; re-check the other stops
       }
       if (stop_requested_) {
         Finish(StopReason::kStopRequested);

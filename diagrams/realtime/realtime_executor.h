@@ -43,7 +43,8 @@
 ///
 /// Stopping: after `duration` of nominal time, on Stop() (thread-safe), on
 /// SIGINT/SIGTERM (handlers installed with sigaction for the duration of
-/// Run(), old ones restored afterwards), or when a handler throws. In all
+/// Run(), old ones restored afterwards; with on_signal, only when it says so:
+/// an application may answer a signal by landing first), or when a handler throws. In all
 /// cases but the duration the safe_state callback runs before Run() returns
 /// (or rethrows the handler's exception).
 ///
@@ -124,6 +125,12 @@ struct RealtimeExecutorOptions {
   bool lock_memory = true;
   /// Install SIGINT/SIGTERM handlers during Run().
   bool handle_signals = true;
+  /// With handle_signals: called on the loop thread (between events, with the root context)
+  /// for each SIGINT or SIGTERM received, with its number. true stops the run (kSignal, then
+  /// the safe state); false runs on -- the application reacts in its own blocks (spinner-fly
+  /// starts its landing, and stops on a second signal). Null: every signal stops. If it throws,
+  /// the run stops as when a handler throws.
+  std::function<bool(const Context&, int signo)> on_signal;
   MissPolicy miss_policy = MissPolicy::kSkipToNext;
   /// Commands the safe state (motors stopped, a controlled descent). Called
   /// on the loop thread with the root context after the loop stopped for any

@@ -40,6 +40,7 @@ const char* to_string(FlightEndCause cause) {
     case FlightEndCause::kLanded: return "landed";
     case FlightEndCause::kLandingTimeout: return "landing timeout";
     case FlightEndCause::kBadEstimate: return "bad estimate";
+    case FlightEndCause::kLandRequested: return "land requested";
   }
   return "unknown";
 }
@@ -66,8 +67,9 @@ void FlightSupervisorParams::Validate() const {
   }
 }
 
-FlightSupervisor::FlightSupervisor(const FlightSupervisorParams& params, CutCallback on_cut)
-    : params_(params), on_cut_(std::move(on_cut)) {
+FlightSupervisor::FlightSupervisor(const FlightSupervisorParams& params, CutCallback on_cut,
+                                   LandRequest land_requested)
+    : params_(params), on_cut_(std::move(on_cut)), land_requested_(std::move(land_requested)) {
   params_.Validate();
   DeclareVectorInputPort("link_health", FcuLinkHealth::kSize);
   DeclareVectorInputPort("estimate", BodyState::kSize);
@@ -124,6 +126,8 @@ void FlightSupervisor::Update(const Context& context, State* state) const {
     FlightEndCause cause = FlightEndCause::kNone;
     if (age > p.hold_s) {
       cause = FlightEndCause::kLinkLost;
+    } else if (land_requested_ && land_requested_()) {
+      cause = FlightEndCause::kLandRequested;
     } else if (t >= p.mission_end_s) {
       cause = FlightEndCause::kMissionEnd;
     }

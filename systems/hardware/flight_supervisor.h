@@ -17,6 +17,7 @@
 ///                             t > first_frame_timeout_s              -> kCut (kNoFirstFrame)
 ///   kFlying:                  age > cut_after_s                      -> kCut (kLinkLost)
 ///                             age > hold_s                           -> kLanding (kLinkLost)
+///                             land_requested() (an operator's signal) -> kLanding (kLandRequested)
 ///                             t >= mission_end_s                     -> kLanding (kMissionEnd)
 ///                             (a gap shorter than hold_s: fly on, the last commands and estimate)
 ///   kLanding:                 age > cut_after_s                      -> kCut (kLinkLost)
@@ -58,8 +59,11 @@
 namespace spinner::systems::hardware {
 
 enum class FlightMode { kWaiting = 0, kFlying = 1, kLanding = 2, kCut = 3 };
-enum class FlightEndCause { kNone = 0, kMissionEnd, kLinkLost, kNoFirstFrame, kLanded, kLandingTimeout, kBadEstimate };
-/// "none", "mission end", "link lost", "no first frame", "landed", "landing timeout", "bad estimate".
+enum class FlightEndCause {
+  kNone = 0, kMissionEnd, kLinkLost, kNoFirstFrame, kLanded, kLandingTimeout, kBadEstimate, kLandRequested
+};
+/// "none", "mission end", "link lost", "no first frame", "landed", "landing timeout", "bad estimate",
+/// "land requested".
 const char* to_string(FlightEndCause cause);
 
 struct FlightSupervisorParams {
@@ -88,9 +92,13 @@ class FlightSupervisor final : public LeafSystem {
   static constexpr int kMode = 0, kLandingCause = 1, kCutCause = 2, kLandingStart = 3, kCutTime = 4,
                        kLandingDuration = 5, kStatusSize = 6;
   using CutCallback = std::function<void(double time_s, FlightEndCause cause)>;
+  /// Polled at each update while flying: true lands (kLandRequested). Called on the thread that
+  /// runs the update, so it must be thread-safe against whoever sets it (an atomic flag).
+  using LandRequest = std::function<bool()>;
 
   /// Throws as FlightSupervisorParams::Validate.
-  explicit FlightSupervisor(const FlightSupervisorParams& params, CutCallback on_cut = nullptr);
+  explicit FlightSupervisor(const FlightSupervisorParams& params, CutCallback on_cut = nullptr,
+                            LandRequest land_requested = nullptr);
 
   const FlightSupervisorParams& params() const { return params_; }
   const InputPort& get_link_health_input_port() const { return get_input_port(0); }
@@ -104,6 +112,7 @@ class FlightSupervisor final : public LeafSystem {
 
   FlightSupervisorParams params_;
   CutCallback on_cut_;
+  LandRequest land_requested_;
 };
 
 }  // namespace spinner::systems::hardware

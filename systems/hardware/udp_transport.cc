@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -61,10 +62,28 @@ UdpTransport::UdpTransport(const UdpTransportParams& params) : params_(params) {
             std::to_string(p.remote_port));
   }
 
+  if (p.receive_buffer_bytes < 0 || p.receive_buffer_bytes > (1 << 30)) {
+    Invalid("receive_buffer_bytes", "must be in 0..1073741824 (0: the system's default)",
+            std::to_string(p.receive_buffer_bytes));
+  }
+
   fd_ = ::socket(family_, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) {
     throw std::runtime_error("UdpTransport: socket() for " + Endpoint(p.bind_address, p.bind_port) +
                              " failed: " + std::strerror(errno));
+  }
+  if (p.receive_buffer_bytes > 0) {
+    // Forced past rmem_max where permitted, else asked for (and capped by the kernel).
+    const int bytes = p.receive_buffer_bytes;
+    if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof(bytes)) != 0 &&
+        ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof(bytes)) != 0) {
+      const int error = errno;
+      ::close(fd_);
+      fd_ = -1;
+      throw std::runtime_error("UdpTransport: cannot set the receive buffer of " +
+                               Endpoint(p.bind_address, p.bind_port) + " to " + std::to_string(bytes) +
+                               " bytes: " + std::strerror(error));
+    }
   }
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&local), local_length) != 0) {
     const int error = errno;
@@ -189,6 +208,13 @@ std::size_t UdpTransport::Receive(std::uint8_t* buffer, std::size_t capacity) {
     return length;
   }
   return 0;  // a flood from elsewhere: what is left waits for the next call
+}
+
+int UdpTransport::receive_buffer_bytes() const {
+  int bytes = 0;
+  socklen_t length = sizeof(bytes);
+  if (::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, &length) != 0) return -1;
+  return bytes;
 }
 
 }  // namespace spinner::systems::hardware

@@ -39,6 +39,12 @@ struct UdpTransportParams {
   int remote_port = 0;             ///< required (1..65535) when remote_address is set
   /// Without a remote_address: the first datagram's sender becomes the fixed remote.
   bool lock_to_first_sender = false;
+  /// The socket's receive buffer (SO_RCVBUF), bytes: what the kernel holds while the reader is
+  /// not scheduled (a Mid-360 sends ~2,100 point datagrams/s; the default ~200 KiB holds tens
+  /// of milliseconds of them). 0 keeps the system's default. Beyond net.core.rmem_max the
+  /// kernel caps it unless the process may force it (CAP_NET_ADMIN: SO_RCVBUFFORCE is tried
+  /// first); receive_buffer_bytes() says what it got. Must be 0..1 GiB.
+  int receive_buffer_bytes = 0;
 };
 
 class UdpTransport final : public ByteTransport {
@@ -57,6 +63,9 @@ class UdpTransport final : public ByteTransport {
   const UdpTransportParams& params() const { return params_; }
   /// The bound port (the ephemeral one the kernel chose when bind_port was 0).
   int local_port() const { return local_port_; }
+  /// The receive buffer the kernel granted (SO_RCVBUF as read back: Linux reports twice the
+  /// payload it reserves, bookkeeping included).
+  int receive_buffer_bytes() const;
   /// The socket, for poll() by a thread that wakes an executor when datagrams arrive
   /// (never read from it there: Receive() stays the one reader).
   int fd() const { return fd_; }

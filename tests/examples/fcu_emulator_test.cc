@@ -9,6 +9,8 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -70,12 +72,40 @@ struct FrameRx {
   double start_s;
 };
 
+// The calling thread at SCHED_FIFO `priority` while in scope, when permitted (as root, as CI
+// runs): the scripted flyer plays the flight computer, whose loop spinner-fly runs at FIFO 80.
+// At SCHED_OTHER on a busy machine (load 11-14: builds, other HIL runs) it was descheduled long
+// enough to miss commands the emulator's failsafe expects and frames its checks count.
+class FifoScope {
+ public:
+  explicit FifoScope(int priority) {
+    if (pthread_getschedparam(pthread_self(), &saved_policy_, &saved_) != 0) return;
+    sched_param p{};
+    p.sched_priority = priority;
+    active_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
+  }
+  ~FifoScope() {
+    if (active_) pthread_setschedparam(pthread_self(), saved_policy_, &saved_);
+  }
+  FifoScope(const FifoScope&) = delete;
+  FifoScope& operator=(const FifoScope&) = delete;
+
+ private:
+  int saved_policy_ = SCHED_OTHER;
+  sched_param saved_{};
+  bool active_ = false;
+};
+
 // The scripted flyer: our MAVLink socket, and the two Livox ports the emulator sends to.
 class Flyer {
  public:
   Flyer() {
     hw::UdpTransportParams p;
+    // As spinner-fly's (livox.receive_buffer_bytes): a test process descheduled for tens of
+    // milliseconds on a busy machine lost 76 point datagrams with the default buffer.
+    p.receive_buffer_bytes = 4 << 20;
     points_ = std::make_unique<hw::UdpTransport>(p);
+    p.receive_buffer_bytes = 0;
     imu_ = std::make_unique<hw::UdpTransport>(p);
   }
   std::vector<std::string> LivoxArgs() const {
@@ -164,6 +194,7 @@ class Flyer {
   std::uint64_t heartbeats = 0, bad_point_packets = 0, bad_imu_packets = 0;
 
  private:
+  FifoScope fifo_{80};
   Clock::time_point t0_ = Clock::now();
   std::unique_ptr<hw::UdpTransport> points_, imu_;
   std::unique_ptr<hw::MavlinkLink> link_;

@@ -5,7 +5,8 @@
 // emulator's truth) and compared with the same hover in the Simulator, then a landing that
 // ends on the ground at a low touchdown speed; a short link gap flown through (and a stranger's
 // frames and malformed packets dropped and counted); a link loss beyond the hold answered by a
-// landing; no FCU at all: an error naming its address, and no motor command.
+// landing; an operator's SIGINT answered by a landing too; no FCU at all: an error naming its
+// address, and no motor command.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -20,6 +21,7 @@
 #include <chrono>
 #include <thread>
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -127,9 +129,11 @@ using DuringFlight = std::function<void(const std::string& first_line, int point
 
 /// Starts the emulator, reads its port, flies spinner-fly against it, then lets the emulator
 /// end on the silence of the flyer's commands.
+/// With interrupt_after_s >= 0, SIGINT goes to the flyer that long after the line that names
+/// its port (the flight's start, within the startup's few tens of ms), once.
 HilRun FlyAgainstEmulator(const std::string& name, const std::vector<std::string>& emulator_sets,
                           const std::vector<std::string>& fly_sets, double fly_timeout_s,
-                          const DuringFlight& during = nullptr) {
+                          const DuringFlight& during = nullptr, double interrupt_after_s = -1.0) {
   const auto emu_dir = FreshDir(name + "-emulator"), fly_dir = FreshDir(name + "-fly");
   const int point_port = FreeUdpPort(), imu_port = FreeUdpPort();
   std::vector<std::string> emu_args = {"--quiet", "--out", emu_dir.string(),
@@ -159,10 +163,20 @@ HilRun FlyAgainstEmulator(const std::string& name, const std::vector<std::string
   {
     ChildProcess fly("spinner-fly", fly_args, fly_dir / "stderr.txt");
     std::string out, line;
-    bool during_called = false;
+    bool during_called = false, started = false, interrupted = false;
     const auto t0 = std::chrono::steady_clock::now();
+    auto t_start = t0;
     while (::spinner::testing::SecondsSince(t0) < fly_timeout_s) {
-      line = fly.ReadLine(0.5);
+      line = fly.ReadLine(interrupt_after_s >= 0.0 ? 0.02 : 0.5);
+      if (!started && line.find("our port ") != std::string::npos) {
+        started = true;
+        t_start = std::chrono::steady_clock::now();
+      }
+      if (started && !interrupted && interrupt_after_s >= 0.0 &&
+          ::spinner::testing::SecondsSince(t_start) >= interrupt_after_s) {
+        fly.Signal(SIGINT);
+        interrupted = true;
+      }
       // The line that names the flyer's FCU port (after the Livox control plane's line).
       if (!during_called && during && line.find("our port ") != std::string::npos) {
         during(line, point_port, imu_port);
@@ -337,6 +351,26 @@ TEST(FlyEmulatorTest, ALinkLossBeyondTheHoldLandsInsteadOfFalling) {
   EXPECT_NE(run.fly_log.find("FCU link lost"), std::string::npos) << run.fly_log;
   EXPECT_GE(run.fly.at("safe_state").at("stop_commands_sent").get<double>(), 1.0);
   ExpectLanded(ReadTruth(run.emulator_csv, 4.0), run.fly_log);
+}
+
+// The operator's Ctrl-C mid-hover: spinner-fly lands (as at the mission's end, from where the
+// estimate is) and only then stops the motors, instead of cutting them 1.2 m up.
+TEST(FlyEmulatorTest, ASignalLandsBeforeTheMotorsStop) {
+  const HilRun run = FlyAgainstEmulator("spinner-hil-sigint", {}, {"flight.duration_s=30"}, 60.0, nullptr, 4.0);
+  ASSERT_EQ(run.fly_status, 0) << run.fly_log;
+  ASSERT_FALSE(run.fly.is_null()) << run.fly_log;
+  ASSERT_FALSE(run.emulator.is_null());
+  EXPECT_EQ(run.fly.at("stop_reason").get<std::string>(), "landed") << run.fly_log;
+  EXPECT_EQ(run.fly.at("landing").at("cause").get<std::string>(), "land requested");
+  EXPECT_TRUE(run.fly.at("landing").at("touched_down").get<bool>()) << run.fly_log;
+  // The signal came 4 s into the flight (startup and scheduling add a little), far before the
+  // 30 s mission's end.
+  const double start_s = run.fly.at("landing").at("start_s").get<double>();
+  EXPECT_GT(start_s, 3.5) << run.fly_log;
+  EXPECT_LT(start_s, 8.0) << run.fly_log;
+  const Truth truth = ReadTruth(run.emulator_csv, start_s - 0.05);
+  EXPECT_LE(truth.hover_rms_m, 0.05);
+  ExpectLanded(truth, run.fly_log);
 }
 
 // No FCU: a socket that listens and never answers. spinner-fly exits with an error naming the

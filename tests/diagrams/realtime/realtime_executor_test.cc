@@ -275,6 +275,76 @@ TEST(RealtimeExecutorTest, SigintStopsTheLoopAndCallsSafeState) {
   sigaction(SIGINT, &saved, nullptr);
 }
 
+// on_signal: the application answers a signal. Here the first SIGINT (at the 10th update) is
+// answered by running on, the second (at the 20th) stops: the loop sees both, in order, with
+// the context of their time, and only the stop calls the safe state.
+TEST(RealtimeExecutorTest, OnSignalDecidesWhetherASignalStops) {
+  class Raiser final : public LeafSystem {
+   public:
+    Raiser() {
+      DeclareDiscreteState(Eigen::VectorXd::Zero(1));
+      DeclarePeriodicDiscreteUpdateEvent(0.005, 0.0, [](const Context& c, DiscreteValues* d) {
+        const double k = c.get_discrete_state(0)[0] + 1;
+        d->get_mutable_vector(0)[0] = k;
+        if (k == 10 || k == 20) raise(SIGINT);
+      });
+    }
+  };
+  DiagramBuilder builder;
+  const auto* raiser = builder.AddSystem<Raiser>();
+  auto diagram = builder.Build();
+  RealtimeExecutorOptions o = Quiet(5.0);
+  int safe_calls = 0;
+  o.safe_state = [&](const Context&, StopReason r) {
+    ++safe_calls;
+    EXPECT_EQ(r, StopReason::kSignal);
+  };
+  std::vector<double> seen_at;  // the update count when each signal was answered
+  o.on_signal = [&](const Context& root, int signo) {
+    EXPECT_EQ(signo, SIGINT);
+    seen_at.push_back(diagram->GetSubsystemContext(*raiser, root).get_discrete_state(0)[0]);
+    return seen_at.size() >= 2;
+  };
+  RealtimeExecutor ex(*diagram, o);
+  EXPECT_EQ(ex.Run(), StopReason::kSignal);
+  EXPECT_EQ(ex.stop_signal(), SIGINT);
+  EXPECT_EQ(safe_calls, 1);
+  ASSERT_EQ(seen_at.size(), 2u);
+  EXPECT_EQ(seen_at[0], 10.0);  // answered before the next update ran
+  EXPECT_EQ(seen_at[1], 20.0);
+  EXPECT_EQ(ex.Stats().discrete_updates, 20);
+}
+
+// A throwing on_signal stops the run as a throwing handler does: the safe state, then the
+// exception out of Run().
+TEST(RealtimeExecutorTest, AThrowingOnSignalStopsWithItsException) {
+  DiagramBuilder builder;
+  builder.AddSystem<Counter>(0.01, nullptr, nullptr);
+  auto diagram = builder.Build();
+  RealtimeExecutorOptions o = Quiet(0.0);
+  o.run_until_stopped = true;
+  StopReason seen = StopReason::kNotStopped;
+  o.safe_state = [&](const Context&, StopReason r) { seen = r; };
+  o.on_signal = [](const Context&, int) -> bool { throw std::runtime_error("no landing site"); };
+  RealtimeExecutor ex(*diagram, o);
+  std::thread t([] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    raise(SIGTERM);
+  });
+  EXPECT_THROW(
+      {
+        try {
+          ex.Run();
+        } catch (const std::runtime_error& e) {
+          EXPECT_STREQ(e.what(), "no landing site");
+          throw;
+        }
+      },
+      std::runtime_error);
+  t.join();
+  EXPECT_EQ(seen, StopReason::kException);
+}
+
 TEST(RealtimeExecutorTest, SigtermFromAnotherThreadStops) {
   DiagramBuilder builder;
   builder.AddSystem<Counter>(0.01, nullptr, nullptr);

@@ -37,7 +37,10 @@ FlightSupervisorParams Params() {
 
 struct SupervisedRun {
   explicit SupervisedRun(const FlightSupervisorParams& p)
-      : supervisor(p, [this](double t, FlightEndCause c) { cuts.emplace_back(t, c); }), sim(supervisor) {
+      : supervisor(
+            p, [this](double t, FlightEndCause c) { cuts.emplace_back(t, c); },
+            [this] { return land_requested; }),
+        sim(supervisor) {
     SetLink(kInf, 0.0);
     SetEstimate(Eigen::Vector3d(26.0, 7.5, 1.2), 0.0);
   }
@@ -62,6 +65,7 @@ struct SupervisedRun {
   }
 
   std::vector<std::pair<double, FlightEndCause>> cuts;
+  bool land_requested = false;  // what the supervisor's land request reports
   FlightSupervisor supervisor;
   Simulator sim;
 };
@@ -142,6 +146,34 @@ TEST(FlightSupervisorTest, ALongGapLandsAndAHardLossCuts) {
   EXPECT_EQ(run.Cut(), 1.0);
   ASSERT_EQ(run.cuts.size(), 1u);
   EXPECT_EQ(run.cuts[0].second, FlightEndCause::kLinkLost);
+}
+
+// An operator's request (spinner-fly's SIGINT) lands as the mission's end does, from where
+// the estimate is, and is ignored before the FCU is heard (nothing flies to land).
+TEST(FlightSupervisorTest, ALandRequestLandsFromTheEstimate) {
+  SupervisedRun run(Params());
+  run.land_requested = true;
+  run.sim.AdvanceTo(0.5);
+  EXPECT_EQ(run.Mode(), FlightMode::kWaiting);
+  run.land_requested = false;
+  run.SetLink(0.005, 5.0);
+  run.sim.AdvanceTo(1.0);
+  ASSERT_EQ(run.Mode(), FlightMode::kFlying);
+  run.land_requested = true;
+  run.sim.AdvanceTo(1.015);
+  ASSERT_EQ(run.Mode(), FlightMode::kLanding);
+  EXPECT_EQ(static_cast<FlightEndCause>(static_cast<int>(run.Status()[FlightSupervisor::kLandingCause])),
+            FlightEndCause::kLandRequested);
+  // The first update after the request: the one at t = 1.0 (AdvanceTo(1.0) stopped before it).
+  EXPECT_NEAR(run.Status()[FlightSupervisor::kLandingStart], 1.0, 1e-9);
+  ASSERT_NE(run.Handle().trajectory, nullptr);
+  const planning::Trajectory& landing = *run.Handle().trajectory;
+  const Eigen::Vector3d start = landing.Eval(landing.start_time()).position;
+  EXPECT_NEAR((start - Eigen::Vector3d(26.0, 7.5, 1.2)).norm(), 0.0, 1e-9);
+  const Eigen::Vector3d end = landing.Eval(landing.end_time()).position;
+  EXPECT_NEAR(end.z(), 0.09 - Params().below_ground_m, 1e-9);
+  EXPECT_TRUE(run.cuts.empty());
+  EXPECT_STREQ(to_string(FlightEndCause::kLandRequested), "land requested");
 }
 
 TEST(FlightSupervisorTest, NoFirstFrameCutsAtTheTimeout) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -189,6 +191,55 @@ TEST(UdpTransportTest, BadParametersAndBindErrorsAreNamed) {
   const std::string message = MessageOf([&] { UdpTransport again(p); });
   EXPECT_NE(message.find("127.0.0.1:" + std::to_string(taken.local_port())), std::string::npos) << message;
   EXPECT_NE(message.find(std::strerror(EADDRINUSE)), std::string::npos) << message;
+}
+
+// SO_RCVBUF: a socket nobody reads for a while keeps what its buffer holds. 500 datagrams of
+// 1,200 bytes (more than Linux's default ~200 KiB holds) all wait in a 4 MiB buffer. The grant
+// is at least what was asked or net.core.rmem_max (the cap without CAP_NET_ADMIN; CI runs as
+// root, where SO_RCVBUFFORCE passes the cap).
+TEST(UdpTransportTest, AReceiveBufferHoldsADatagramBurstWhileNobodyReads) {
+  UdpTransportParams p;
+  p.receive_buffer_bytes = -1;
+  EXPECT_MESSAGE(UdpTransport{p}, "receive_buffer_bytes", "-1");
+  p.receive_buffer_bytes = 4 << 20;
+  UdpTransport rx(p);
+  long rmem_max = 0;
+  if (FILE* f = std::fopen("/proc/sys/net/core/rmem_max", "r")) {
+    if (std::fscanf(f, "%ld", &rmem_max) != 1) rmem_max = 0;
+    std::fclose(f);
+  }
+  const long granted = rx.receive_buffer_bytes();
+  EXPECT_GE(granted, std::min<long>(4 << 20, rmem_max)) << "rmem_max " << rmem_max;
+  UdpTransportParams tp;
+  tp.remote_address = "127.0.0.1";
+  tp.remote_port = rx.local_port();
+  UdpTransport tx(tp);
+  std::uint8_t datagram[1200];
+  for (int i = 0; i < 500; ++i) {
+    std::memcpy(datagram, &i, sizeof(i));
+    ASSERT_TRUE(tx.Send(datagram, sizeof(datagram))) << i;
+  }
+  int received = 0;
+  bool in_order = true;
+  std::uint8_t buffer[2048];
+  for (int spins = 0; spins < 2000 && received < 500; ++spins) {
+    const std::size_t n = rx.Receive(buffer, sizeof(buffer));
+    if (n == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      continue;
+    }
+    int index = -1;
+    std::memcpy(&index, buffer, sizeof(index));
+    if (index != received) in_order = false;  // one missing
+    ++received;
+  }
+  if (granted >= (4 << 20)) {
+    EXPECT_EQ(received, 500);
+    EXPECT_TRUE(in_order);
+  } else {
+    std::printf("receive buffer capped at %ld bytes (rmem_max %ld, no CAP_NET_ADMIN): %d of 500 kept\n",
+                granted, rmem_max, received);
+  }
 }
 
 // A stranger on the FCU's port: 30 valid, unsigned HIGHRES_IMU frames of 20 rad/s from another
