@@ -185,6 +185,14 @@ HilRun FlyAgainstEmulator(const std::string& name, const std::vector<std::string
       if (!line.empty()) out += line + "\n";
       if (fly.Wait(0.0)) break;
     }
+    // What it printed just before it exited may still be in the pipe (a busy machine's run
+    // missed "FCU link lost" so): read to the end (at the end of the pipe ReadLine returns at once).
+    if (fly.Wait(0.0)) {
+      for (int i = 0; i < 200; ++i) {
+        line = fly.ReadLine(0.05);
+        if (!line.empty()) out += line + "\n";
+      }
+    }
     EXPECT_TRUE(fly.Wait(5.0)) << "spinner-fly did not end within " << fly_timeout_s << " s";
     run.fly_status = fly.exit_status();
     run.fly_log = out + ReadFile(fly_dir / "stderr.txt");
