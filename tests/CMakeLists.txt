@@ -17,6 +17,7 @@ add_subdirectory(systems/planning)
 add_subdirectory(systems/estimators)
 add_subdirectory(systems/mapping)
 add_subdirectory(systems/hardware)
+add_subdirectory(viewer)
 add_subdirectory(optimization)
 add_subdirectory(fuzz)
 
