@@ -36,3 +36,6 @@ spinner_executable(NAME bench_occupancy_map SOURCES bench_occupancy_map.cc
 # The receding-horizon planner: one replan (A* + MINCO back end) in a mapped forest.
 spinner_executable(NAME bench_local_planner SOURCES bench_local_planner.cc
   DEPS spinner_systems_planning spinner_systems_mapping benchmark::benchmark)
+# LiveStream::Write() per record (pose, 2000-point frame) with 0, 1 and 2 reading clients.
+spinner_executable(NAME bench_live_stream SOURCES bench_live_stream.cc
+  DEPS spinner_viewer benchmark::benchmark)
