@@ -24,10 +24,11 @@ spinner_executable(NAME bench_voxel_map SOURCES bench_voxel_map.cc
 spinner_executable(NAME bench_lio SOURCES bench_lio.cc
   DEPS spinner_examples_support spinner_systems_estimators spinner_systems_sensors spinner_systems_primitives spinner_simulator
        spinner_diagrams spinner_physics benchmark::benchmark)
-# End-to-end latency, IMU frame in -> rotor command out, over UDP on loopback.
+# End-to-end latency, IMU frame in -> rotor command out, over UDP on loopback; --live: with a
+# LiveStream fed from the loop, without and with a reading client.
 spinner_executable(NAME bench_fcu_latency SOURCES bench_fcu_latency.cc
   DEPS spinner_realtime spinner_systems_hardware spinner_systems_primitives spinner_diagrams
-       spinner_examples_support)
+       spinner_examples_support spinner_viewer)
 # spinner-sweep's cost per case against a bare fork/exec/wait of the same process.
 spinner_executable(NAME bench_sweep SOURCES bench_sweep.cc DEPS spinner_sweep benchmark::benchmark)
 # OccupancyMap: a 20,000-point spinning frame into the 0.2 m rolling window; its queries.

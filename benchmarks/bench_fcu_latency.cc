@@ -24,17 +24,32 @@
 // and max in microseconds, and the frames that produced no command (superseded by the next
 // frame before a command went out). Goal: p99 <= 1 ms plus the NMPC's share.
 //
-//   bench_fcu_latency [seconds per run]   (default 5)
+// With --live, the same loop also feeds a LiveStream (viewer/live_stream.h) as spinner-fly's
+// recorder will: a LiveFeed block writes a poses record (104 bytes) every 10 ms and a
+// 2000-point frames record (28,040 bytes) every 100 ms from the loop thread; spinner-fly's
+// configuration and the polled flight rates run without a stream, with a stream and no client,
+// and with a stream and a connected client that reads everything (a raw WebSocket on loopback),
+// so that the loop lateness p99 can be compared across the three.
+//
+//   bench_fcu_latency [seconds per run] [--live]   (default 5)
 #include <pthread.h>
 #include <sched.h>
 #include <time.h>
 
 #include <algorithm>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <string>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -48,6 +63,7 @@
 #include "spinner/systems/hardware/udp_transport.h"
 #include "spinner/systems/primitives/gain.h"
 #include "spinner/systems/primitives/zero_order_hold.h"
+#include "spinner/viewer/live_stream.h"
 
 namespace {
 
@@ -78,6 +94,72 @@ class Busy final : public sys::LeafSystem {
   }
 };
 
+// Writes replay records into a live stream from the loop thread, as the flight recorder does:
+// a poses record at 100 Hz, a 2000-point frames record at 10 Hz (contents are a pattern; only
+// their sizes and rates matter here).
+class LiveFeed final : public sys::LeafSystem {
+ public:
+  explicit LiveFeed(spinner::viewer::LiveStream* stream) {
+    auto pose = std::make_shared<std::vector<std::uint8_t>>(104, 0);
+    auto frame = std::make_shared<std::vector<std::uint8_t>>(28040, 0);
+    for (std::size_t i = 8; i < frame->size(); ++i) (*frame)[i] = static_cast<std::uint8_t>(i);
+    DeclarePeriodicPublishEvent(0.01, 0.0013, [stream, pose](const sys::Context& ctx) {
+      const double t = ctx.get_time();
+      std::memcpy(pose->data(), &t, 8);
+      stream->Write(spinner::viewer::Layer::kPoses, pose->data(), pose->size());
+    });
+    DeclarePeriodicPublishEvent(0.1, 0.0057, [stream, frame](const sys::Context& ctx) {
+      const double t = ctx.get_time();
+      std::memcpy(frame->data(), &t, 8);
+      stream->Write(spinner::viewer::Layer::kFrames, frame->data(), frame->size());
+    });
+  }
+};
+
+// A viewer that reads everything: upgrades, then reads and discards until stopped.
+class LiveReader {
+ public:
+  explicit LiveReader(int port) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    const std::string request =
+        "GET /live HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+        "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+    if (fd_ < 0 || ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof(a)) != 0 ||
+        ::send(fd_, request.data(), request.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(request.size())) {
+      std::fprintf(stderr, "bench_fcu_latency: cannot connect a live client to 127.0.0.1:%d\n", port);
+      std::exit(1);
+    }
+    thread_ = std::thread([this] {
+      std::vector<std::uint8_t> buffer(1 << 16);
+      while (!stop_.load(std::memory_order_relaxed)) {
+        pollfd p{fd_, POLLIN, 0};
+        if (::poll(&p, 1, 20) <= 0) continue;
+        const ssize_t n = ::recv(fd_, buffer.data(), buffer.size(), 0);
+        if (n <= 0) break;
+        bytes_.fetch_add(static_cast<std::size_t>(n), std::memory_order_relaxed);
+      }
+    });
+  }
+  ~LiveReader() {
+    stop_ = true;
+    thread_.join();
+    ::close(fd_);
+  }
+  std::size_t bytes() const { return bytes_.load(); }
+
+ private:
+  int fd_ = -1;
+  std::atomic<bool> stop_{false};
+  std::atomic<std::size_t> bytes_{0};
+  std::thread thread_;
+};
+
+enum class Live { kOff, kNoClient, kClient };
+
 struct Config {
   const char* name;
   double poll_hz, indi_hz, command_hz;
@@ -88,7 +170,19 @@ struct Config {
   bool groups = false;
 };
 
-void RunOne(const Config& c, double seconds, bool loaded) {
+void RunOne(const Config& c, double seconds, bool loaded, Live live = Live::kOff) {
+  std::unique_ptr<spinner::viewer::LiveStream> stream;
+  std::unique_ptr<LiveReader> reader;
+  if (live != Live::kOff) {
+    stream = std::make_unique<spinner::viewer::LiveStream>(
+        R"({"format": "spinner-replay", "version": 1, "study": "bench_fcu_latency", "live": true, "layers": {}})");
+    if (live == Live::kClient) {
+      reader = std::make_unique<LiveReader>(stream->port());
+      for (int i = 0; i < 5000 && stream->counters().clients_connected != 1; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    }
+  }
   hw::UdpTransportParams fp;  // the flyer's socket
   auto flyer_link = std::make_shared<hw::MavlinkLink>(std::make_unique<hw::UdpTransport>(fp));
   const int flyer_port = static_cast<hw::UdpTransport&>(flyer_link->transport()).local_port();
@@ -132,6 +226,7 @@ void RunOne(const Config& c, double seconds, bool loaded) {
       builder.SetExecutionGroup(*lio, g);
     }
   }
+  if (stream) builder.AddNamedSystem<LiveFeed>("live_feed", stream.get());
   auto diagram = builder.Build();
   sys::RealtimeExecutorOptions eo;
   eo.duration = seconds;
@@ -202,17 +297,36 @@ void RunOne(const Config& c, double seconds, bool loaded) {
   if (load.joinable()) load.join();
   for (double& l : latency) l *= 1e6;
   const sys::RealtimeStats& st = ex.Stats();
-  std::printf("%-38s %-7s commands for %5zu of %d frames  latency p50 %6.0f us  p99 %6.0f us  max %6.0f us"
+  std::string name = c.name;
+  if (live == Live::kNoClient) name += " | live, no client";
+  if (live == Live::kClient) name += " | live, 1 client";
+  std::printf("%-56s %-7s commands for %5zu of %d frames  latency p50 %6.0f us  p99 %6.0f us  max %6.0f us"
               "  | loop lateness p99 %5.0f us  max %6.0f us  misses %lld\n",
-              c.name, loaded ? "loaded" : "idle", latency.size(), frames, spinner::study::Percentile(latency, 0.5),
+              name.c_str(), loaded ? "loaded" : "idle", latency.size(), frames, spinner::study::Percentile(latency, 0.5),
               spinner::study::Percentile(latency, 0.99), spinner::study::Percentile(latency, 1.0), 1e6 * st.lateness.p99,
               1e6 * st.lateness.max, st.deadline_misses);
+  if (stream) {
+    const spinner::viewer::LiveStreamCounters n = stream->counters();
+    std::printf("%-56s records written %llu, sent %llu, dropped %llu (queue full) %llu (too large)%s\n", "",
+                static_cast<unsigned long long>(n.records_written), static_cast<unsigned long long>(n.records_sent),
+                static_cast<unsigned long long>(n.dropped_queue_full),
+                static_cast<unsigned long long>(n.dropped_too_large),
+                reader ? (", client read " + std::to_string(reader->bytes()) + " bytes").c_str() : "");
+  }
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const double seconds = argc > 1 ? std::atof(argv[1]) : 5.0;
+  double seconds = 5.0;
+  bool live = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--live") == 0) {
+      live = true;
+    } else {
+      seconds = std::atof(argv[i]);
+    }
+  }
   std::printf("bench_fcu_latency: IMU frame arriving -> its rotor command leaving, UDP on 127.0.0.1, %.0f s per run\n",
               seconds);
   const Config configs[] = {
@@ -225,6 +339,14 @@ int main(int argc, char** argv) {
       {"event-driven + NMPC, LIO in groups", 400, 0, 400, true, true, true},
       {"flight rates + NMPC, LIO in groups", 400, 500, 400, true, false, true},
   };
+  if (live) {  // spinner-fly's chain and the polled flight rates, idle, with and without a viewer
+    for (const Config* c : {&configs[6], &configs[0]}) {
+      RunOne(*c, seconds, false, Live::kOff);
+      RunOne(*c, seconds, false, Live::kNoClient);
+      RunOne(*c, seconds, false, Live::kClient);
+    }
+    return 0;
+  }
   for (const Config& c : configs) {
     RunOne(c, seconds, false);
     RunOne(c, seconds, true);
