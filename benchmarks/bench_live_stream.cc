@@ -4,17 +4,19 @@
 // thread each, discarding what they read).
 //
 // Write() copies the record into each open client's ring or, when the ring is full, drops it
-// for that client. BM_LiveStreamWrite measures the copy: it times batches of writes that fit
-// the ring (64 poses or 32 frames; 400 batches), waits untimed for the server thread to send them, and
-// reports `ns_per_record` (and `dropped`, the fraction of copies dropped, which should be 0).
-// BM_LiveStreamWriteSaturated writes back to back, faster than loopback drains, so that
-// nearly every copy takes the drop path: the cost of Write() when the viewer cannot keep up.
+// for that client. BM_LiveStreamWrite measures the copy: 400 batches of writes that fit the
+// ring (64 poses or 32 frames), each timed alone, with an untimed wait between them for the
+// server thread to send the batch; `ns_per_record` is the median batch's time per record, and
+// `dropped` the fraction of copies dropped (0 when the wait works). BM_LiveStreamWriteSaturated
+// writes back to back, faster than loopback drains, so that nearly every copy takes the drop
+// path: the cost of Write() when the viewer cannot keep up.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -95,7 +97,8 @@ void BM_LiveStreamWrite(benchmark::State& state) {
   for (std::size_t i = 0; i < bytes; ++i) payload[i] = static_cast<std::uint8_t>(i * 31);
   const Layer layer = bytes > 104 ? Layer::kFrames : Layer::kPoses;
   const LiveStreamCounters before = stream.counters();
-  double total_s = 0;
+  std::vector<double> batch_s;
+  batch_s.reserve(400);
   for (auto _ : state) {
     // Untimed: the server thread sends the last batch (it looks every poll period, 5 ms).
     while (Queued(stream.counters(), clients) > 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
@@ -103,12 +106,14 @@ void BM_LiveStreamWrite(benchmark::State& state) {
     for (int k = 0; k < batch; ++k) stream.Write(layer, payload.data(), payload.size());
     benchmark::ClobberMemory();
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    total_s += dt;
+    batch_s.push_back(dt);
     state.SetIterationTime(dt);
   }
   const LiveStreamCounters after = stream.counters();
   const double records = static_cast<double>(state.iterations()) * batch;
-  state.counters["ns_per_record"] = 1e9 * total_s / records;
+  // The median batch: on a shared machine a preempted batch would dominate the mean.
+  std::sort(batch_s.begin(), batch_s.end());
+  state.counters["ns_per_record"] = batch_s.empty() ? 0 : 1e9 * batch_s[batch_s.size() / 2] / batch;
   state.counters["dropped"] =
       clients > 0 ? static_cast<double>(after.dropped_queue_full - before.dropped_queue_full) / (records * clients) : 0;
   state.SetLabel(std::string(bytes > 104 ? "frame record" : "pose record") + ", " + std::to_string(clients) +
