@@ -31,6 +31,7 @@
 ///   stop: Close 1001 (going away) to every open client, at most close_timeout_s for the
 ///         answers, then every socket is closed
 /// @endcode
+/// One connection's part of this (handshake, client frames, writes) is websocket_connection.h.
 /// A client gone (EOF, reset, closed) gets source.OnClose(client); client ids are slots
 /// 0..max_clients-1, reused. All MessageSource calls come from the server's thread.
 /// Construction throws std::invalid_argument (a parameter, named) or std::runtime_error (the

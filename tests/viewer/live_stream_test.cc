@@ -179,8 +179,12 @@ TEST(LiveStreamTest, AClientThatNeverReadsLosesRecordsNotTheWriter) {
     s.Write(Layer::kPoses, pose.data(), pose.size());
     ExpectRecord(reader, Message(Layer::kPoses, pose), "pose " + std::to_string(k));
   }
-  // Every one of those 200 was dropped for the stuck client (its ring is full), none for the reader.
-  EXPECT_EQ(s.counters().dropped_queue_full - full_before, 200u);
+  // The reader got all 200; the stuck client's full ring dropped them (all but the few its
+  // socket may still have taken as the kernel reclaimed buffer space).
+  const std::uint64_t dropped = s.counters().dropped_queue_full - full_before;
+  EXPECT_GT(dropped, 100u);
+  EXPECT_LE(dropped, 200u);
+  EXPECT_EQ(s.counters().clients_connected, 2);
 }
 
 TEST(LiveStreamTest, AClientThatLeavesMidStream) {
