@@ -32,25 +32,24 @@
 // so that the loop lateness p99 can be compared across the three.
 //
 //   bench_fcu_latency [seconds per run] [--live]   (default 5)
-#include <pthread.h>
-#include <sched.h>
-#include <time.h>
-
-#include <algorithm>
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <string>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
