@@ -42,6 +42,7 @@ add_subdirectory(diagrams/spinner)
 add_subdirectory(examples/support)
 add_subdirectory(examples)
 add_subdirectory(tools/sweep)
+add_subdirectory(tools/viewer)
 add_subdirectory(benchmarks)
 add_subdirectory(tests)
 

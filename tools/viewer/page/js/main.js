@@ -1,0 +1,207 @@
+// The viewer page: loads a replay (?replay=URL of a replay folder, default "replay/"; the
+// inlined files of a self-contained page; or ?live=ws://... a live stream), builds the scene,
+// the timeline, the camera modes and the plots, and draws once an animation frame.
+//
+// window.spinnerViewer is the page's test API (tools/viewer/README.md): `ready` turns true once
+// the replay is shown, `error` holds the message shown when it could not be.
+
+import * as THREE from 'three';
+import {CameraModes, kCameraModes} from 'spinner/camera_modes.js';
+import {Plots, plotSeries} from 'spinner/plots.js';
+import {ReplayScene} from 'spinner/replay_scene.js';
+import {connectLive, hasInlineReplay, loadReplay} from 'spinner/replay_source.js';
+import {Timeline} from 'spinner/timeline.js';
+
+THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
+
+const $ = (id) => document.getElementById(id);
+const api = {ready: false, error: null};
+window.spinnerViewer = api;
+
+function showError(message) {
+  api.error = message;
+  const box = $('message');
+  box.textContent = message;
+  box.hidden = false;
+}
+
+class Viewer {
+  constructor(store, live) {
+    this.store = store;
+    this.live = live;
+    this.renderer = new THREE.WebGLRenderer({antialias: false, preserveDrawingBuffer: true});
+    this.renderer.setPixelRatio(1);
+    this.renderer.setClearColor(0xf2f3f5);
+    $('view').appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x667788, 2.2));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.2);
+    sun.position.set(3, -4, 8);
+    this.scene.add(sun);
+    const grid = new THREE.GridHelper(40, 40, 0xb8bcc4, 0xd6d9de);
+    grid.rotation.x = Math.PI / 2;  // three's grid lies in x-z; W's ground is x-y
+    grid.name = 'ground';
+    this.scene.add(grid);
+    this.replay = new ReplayScene(store);
+    this.scene.add(this.replay.root);
+    this.camera = new THREE.PerspectiveCamera(50, 1, 0.02, 500);
+    this.cameras = new CameraModes(this.camera, this.renderer.domElement);
+    this.timeline = new Timeline({playButton: $('play'), speedSelect: $('speed'), slider: $('slider'),
+                                  label: $('time')}, (t) => this.show(t));
+    this.plots = new Plots($('plots'), (t) => { this.timeline.following = false; this.timeline.seek(t); });
+    for (const m of kCameraModes) {
+      const option = document.createElement('option');
+      option.value = m;
+      option.textContent = m;
+      $('camera').appendChild(option);
+    }
+    $('camera').addEventListener('change', () => this.cameras.setMode($('camera').value));
+    $('deskew').addEventListener('change', () => this.replay.setDeskew($('deskew').checked));
+    window.addEventListener('resize', () => this.resize());
+    this.resize();
+    this.frames = [];
+    this.plotVersion = -1;
+    this.refreshSpan();
+    this.frameCamera();
+    this.timeline.seek(live ? this.timeline.span[1] : this.timeline.span[0]);
+    this.timeline.following = live;
+    const loop = (now) => {
+      this.tick(now);
+      requestAnimationFrame(loop);
+    };
+    requestAnimationFrame(loop);
+  }
+
+  resize() {
+    const w = window.innerWidth, h = window.innerHeight;
+    this.renderer.setSize(w, h);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+  }
+
+  refreshSpan() {
+    const [t0, t1] = this.store.span();
+    this.timeline.setSpan(t0, t1);
+    if (this.plotVersion !== this.store.version) {
+      this.plots.setSeries(plotSeries(this.store), [t0, t1]);
+      this.plotVersion = this.store.version;
+    }
+  }
+
+  frameCamera() {
+    const s = this.store, lo = new THREE.Vector3(Infinity, Infinity, Infinity);
+    const hi = new THREE.Vector3(-Infinity, -Infinity, -Infinity);
+    for (let i = 0; i < s.pose.n; ++i) {
+      for (const field of ['true_p', 'est_p', 'ref_p']) {
+        const p = s.poseField(i, field, 3);
+        if (!p.every(Number.isFinite)) continue;
+        lo.min(new THREE.Vector3(...p));
+        hi.max(new THREE.Vector3(...p));
+      }
+    }
+    if (lo.x > hi.x) { lo.set(-2, -2, 0); hi.set(2, 2, 2); }
+    this.cameras.frame(lo, hi);
+  }
+
+  show(t) {
+    this.replay.update(t);
+    this.plots.setTime(t);
+  }
+
+  render() {
+    this.cameras.update(this.replay.vehicle.group.position);
+    this.renderer.render(this.scene, this.camera);
+  }
+
+  tick(now) {
+    if (this.live && this.spanVersion !== this.store.version && now - (this.lastRefresh || 0) > 250) {
+      this.refreshSpan();
+      this.spanVersion = this.store.version;
+      this.lastRefresh = now;
+    }
+    this.timeline.tick(now);
+    if (this.replay.builtVersion !== this.store.version) this.replay.update(this.timeline.t);
+    this.render();
+    this.frames.push(now);
+    while (this.frames.length > 0 && now - this.frames[0] > 1000) this.frames.shift();
+  }
+}
+
+function exposeApi(viewer, loadMs) {
+  const v = viewer;
+  Object.assign(api, {
+    setTime(t) {
+      v.timeline.following = false;
+      v.timeline.pause();
+      v.timeline.seek(t);
+      v.render();
+      return v.timeline.t;
+    },
+    time: () => v.timeline.t,
+    span: () => v.store.span(),
+    vehiclePose() {
+      const g = v.replay.vehicle.group, pose = v.replay.poseAt(v.timeline.t);
+      return {t: pose ? pose.t : null, index: pose ? pose.index : -1, p: g.position.toArray(),
+              q: [g.quaternion.w, g.quaternion.x, g.quaternion.y, g.quaternion.z]};
+    },
+    setDeskew(on) {
+      $('deskew').checked = Boolean(on);
+      v.replay.setDeskew(on);
+      v.render();
+    },
+    deskew: () => v.replay.deskew,
+    framePositions() {
+      const f = v.replay.shown.frame, geometry = v.replay.frame.geometry;
+      if (!f) return null;
+      const n = geometry.drawRange.count;
+      return {frame_index: f.frame_index, t: f.t, deskew: v.replay.deskew,
+              positions: Array.from(geometry.getAttribute('position').array.subarray(0, 3 * n))};
+    },
+    objectNames() {
+      const names = [];
+      v.scene.traverse((o) => { if (o.name) names.push(o.name); });
+      return names;
+    },
+    stats() {
+      const s = v.store, records = {poses: s.count('poses')};
+      for (const name in s.records) records[name] = s.count(name);
+      const n = v.frames.length;
+      const fps = n > 1 ? (1000 * (n - 1)) / (v.frames[n - 1] - v.frames[0]) : 0;
+      return {loadMs, records, shown: v.replay.shownCounts(), fps, live: v.live,
+              following: v.timeline.following};
+    },
+    setCamera(mode) { v.cameras.setMode(mode); $('camera').value = mode; v.render(); },
+    play() { v.timeline.play(); },
+    pause() { v.timeline.pause(); },
+    setSpeed(s) { v.timeline.setSpeed(s); },
+    playing: () => v.timeline.playing,
+    render() { v.render(); },
+  });
+  api.ready = true;
+}
+
+async function start() {
+  const params = new URLSearchParams(window.location.search);
+  const live = params.get('live');
+  if (live && !hasInlineReplay()) {
+    $('source').textContent = `live ${live}`;
+    let viewer = null;
+    connectLive(live, {
+      onStore: (store) => {
+        viewer = new Viewer(store, true);
+        exposeApi(viewer, performance.now());
+      },
+      onRecord: () => {},
+      onError: showError,
+    });
+    return;
+  }
+  const base = params.get('replay') || 'replay/';
+  $('source').textContent = hasInlineReplay() ? 'replay (inlined)' : base;
+  const store = await loadReplay(base.endsWith('/') ? base : `${base}/`);
+  const viewer = new Viewer(store, false);
+  viewer.render();
+  exposeApi(viewer, performance.now());
+}
+
+start().catch((e) => showError(e.message));
