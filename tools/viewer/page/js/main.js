@@ -15,6 +15,8 @@ import {Timeline} from 'spinner/timeline.js';
 THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
 
 const $ = (id) => document.getElementById(id);
+// When the loading's phases ended, ms since the navigation started (performance.now()).
+const phases = {modules: performance.now()};
 const api = {ready: false, error: null};
 window.spinnerViewer = api;
 
@@ -29,7 +31,7 @@ class Viewer {
   constructor(store, live) {
     this.store = store;
     this.live = live;
-    this.renderer = new THREE.WebGLRenderer({antialias: false, preserveDrawingBuffer: true});
+    this.renderer = new THREE.WebGLRenderer({antialias: false});
     this.renderer.setPixelRatio(1);
     this.renderer.setClearColor(0xf2f3f5);
     $('view').appendChild(this.renderer.domElement);
@@ -59,7 +61,8 @@ class Viewer {
     $('deskew').addEventListener('change', () => this.replay.setDeskew($('deskew').checked));
     window.addEventListener('resize', () => this.resize());
     this.resize();
-    this.frames = [];
+    this.frames = [];  // the animation frames' times over the last second
+    this.tickMs = [];  // and the milliseconds each spent in this page's code (the JS side)
     this.plotVersion = -1;
     this.refreshSpan();
     this.frameCamera();
@@ -123,11 +126,14 @@ class Viewer {
     if (this.replay.builtVersion !== this.store.version) this.replay.update(this.timeline.t);
     this.render();
     this.frames.push(now);
-    while (this.frames.length > 0 && now - this.frames[0] > 1000) this.frames.shift();
+    this.tickMs.push(performance.now() - now);
+    while (this.frames.length > 0 && now - this.frames[0] > 1000) { this.frames.shift(); this.tickMs.shift(); }
   }
 }
 
-function exposeApi(viewer, loadMs) {
+function exposeApi(viewer) {
+  phases.shown = performance.now();
+  const loadMs = phases.shown;
   const v = viewer;
   Object.assign(api, {
     setTime(t) {
@@ -167,8 +173,24 @@ function exposeApi(viewer, loadMs) {
       for (const name in s.records) records[name] = s.count(name);
       const n = v.frames.length;
       const fps = n > 1 ? (1000 * (n - 1)) / (v.frames[n - 1] - v.frames[0]) : 0;
-      return {loadMs, records, shown: v.replay.shownCounts(), fps, live: v.live,
+      const tickMs = n > 0 ? v.tickMs.reduce((x, y) => x + y, 0) / n : 0;
+      return {loadMs, phases, records, shown: v.replay.shownCounts(), fps, tickMs, live: v.live,
               following: v.timeline.following};
+    },
+    // Shows or hides the scene's object of that name (objectNames()).
+    setVisible(name, on) {
+      const o = v.scene.getObjectByName(name);
+      if (!o) throw new Error(`no object "${name}" in the scene`);
+      o.visible = Boolean(on);
+      v.render();
+    },
+    // Puts the camera at `position` looking at `target` (W, metres); orbit mode.
+    lookAt(position, target) {
+      v.cameras.setMode('orbit');
+      $('camera').value = 'orbit';
+      v.camera.position.set(...position);
+      v.cameras.controls.target.set(...target);
+      v.render();
     },
     setCamera(mode) { v.cameras.setMode(mode); $('camera').value = mode; v.render(); },
     play() { v.timeline.play(); },
@@ -189,7 +211,7 @@ async function start() {
     connectLive(live, {
       onStore: (store) => {
         viewer = new Viewer(store, true);
-        exposeApi(viewer, performance.now());
+        exposeApi(viewer);
       },
       onRecord: () => {},
       onError: showError,
@@ -199,9 +221,11 @@ async function start() {
   const base = params.get('replay') || 'replay/';
   $('source').textContent = hasInlineReplay() ? 'replay (inlined)' : base;
   const store = await loadReplay(base.endsWith('/') ? base : `${base}/`);
+  phases.loaded = performance.now();
   const viewer = new Viewer(store, false);
+  phases.built = performance.now();
   viewer.render();
-  exposeApi(viewer, performance.now());
+  exposeApi(viewer);
 }
 
 start().catch((e) => showError(e.message));

@@ -76,7 +76,7 @@ export class ReplayScene {
       this.root.add(segments);
     }
     this.frame = pointsObject('frame', 0xffffff, 3, true);
-    this.map = pointsObject('lio_map', 0x9aa3ad, 1.5, false);
+    this.map = pointsObject('lio_map', 0x8a939d, 1, false);
     this.plan = lineObject('plan', 0x8e44ad, false);
     this.horizon = lineObject('horizon', 0xd62728, false);
     this.horizonRef = lineObject('horizon_reference', 0xd62728, true);
@@ -137,8 +137,7 @@ export class ReplayScene {
     if (capacity > 0 && (!this.occupancy || this.occupancy.instanceMatrix.count < capacity)) {
       if (this.occupancy) { this.root.remove(this.occupancy); this.occupancy.dispose(); }
       this.occupancy = new THREE.InstancedMesh(new THREE.BoxGeometry(voxel, voxel, voxel),
-                                               new THREE.MeshLambertMaterial({color: 0x6d8fb3, transparent: true,
-                                                                              opacity: 0.3}),
+                                               new THREE.MeshLambertMaterial({color: 0x9db4cc}),
                                                capacity);
       this.occupancy.name = 'occupancy';
       this.occupancy.count = 0;
