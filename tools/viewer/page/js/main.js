@@ -7,6 +7,7 @@
 
 import * as THREE from 'three';
 import {CameraModes, kCameraModes} from 'spinner/camera_modes.js';
+import {LayerCache} from 'spinner/layer_cache.js';
 import {Plots, plotSeries} from 'spinner/plots.js';
 import {ReplayScene} from 'spinner/replay_scene.js';
 import {connectLive, hasInlineReplay, loadReplay} from 'spinner/replay_source.js';
@@ -35,17 +36,24 @@ class Viewer {
     this.renderer.setPixelRatio(1);
     this.renderer.setClearColor(0xf2f3f5);
     $('view').appendChild(this.renderer.domElement);
+    // Two scenes: the layers that move (scene) and those that change seldom (slowScene, drawn
+    // through the LayerCache), each with the same lights.
     this.scene = new THREE.Scene();
-    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x667788, 2.2));
-    const sun = new THREE.DirectionalLight(0xffffff, 1.2);
-    sun.position.set(3, -4, 8);
-    this.scene.add(sun);
+    this.slowScene = new THREE.Scene();
+    for (const s of [this.scene, this.slowScene]) {
+      s.add(new THREE.HemisphereLight(0xffffff, 0x667788, 2.2));
+      const sun = new THREE.DirectionalLight(0xffffff, 1.2);
+      sun.position.set(3, -4, 8);
+      s.add(sun);
+    }
     const grid = new THREE.GridHelper(40, 40, 0xb8bcc4, 0xd6d9de);
     grid.rotation.x = Math.PI / 2;  // three's grid lies in x-z; W's ground is x-y
     grid.name = 'ground';
-    this.scene.add(grid);
+    this.slowScene.add(grid);
     this.replay = new ReplayScene(store);
     this.scene.add(this.replay.root);
+    this.slowScene.add(this.replay.slowRoot);
+    this.cache = new LayerCache();
     this.camera = new THREE.PerspectiveCamera(50, 1, 0.02, 500);
     this.cameras = new CameraModes(this.camera, this.renderer.domElement);
     this.timeline = new Timeline({playButton: $('play'), speedSelect: $('speed'), slider: $('slider'),
@@ -113,7 +121,8 @@ class Viewer {
 
   render() {
     this.cameras.update(this.replay.vehicle.group.position);
-    this.renderer.render(this.scene, this.camera);
+    this.cache.draw(this.renderer, this.slowScene, this.scene, this.camera,
+                    `${this.replay.slowKey()}|${this.slowScene.getObjectByName('ground').visible}`);
   }
 
   tick(now) {
@@ -165,7 +174,7 @@ function exposeApi(viewer) {
     },
     objectNames() {
       const names = [];
-      v.scene.traverse((o) => { if (o.name) names.push(o.name); });
+      for (const s of [v.scene, v.slowScene]) s.traverse((o) => { if (o.name) names.push(o.name); });
       return names;
     },
     stats() {
@@ -174,12 +183,12 @@ function exposeApi(viewer) {
       const n = v.frames.length;
       const fps = n > 1 ? (1000 * (n - 1)) / (v.frames[n - 1] - v.frames[0]) : 0;
       const tickMs = n > 0 ? v.tickMs.reduce((x, y) => x + y, 0) / n : 0;
-      return {loadMs, phases, records, shown: v.replay.shownCounts(), fps, tickMs, live: v.live,
+      return {loadMs, phases, records, shown: v.replay.shownCounts(), fps, tickMs, slowRedraws: v.cache.redraws, live: v.live,
               following: v.timeline.following};
     },
     // Shows or hides the scene's object of that name (objectNames()).
     setVisible(name, on) {
-      const o = v.scene.getObjectByName(name);
+      const o = v.scene.getObjectByName(name) || v.slowScene.getObjectByName(name);
       if (!o) throw new Error(`no object "${name}" in the scene`);
       o.visible = Boolean(on);
       v.render();

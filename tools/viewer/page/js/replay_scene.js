@@ -8,6 +8,8 @@
 //                  coloured by its time within the frame (dark blue first, yellow last)
 //   lio_map        the map at t (the first mapPointCount(t) points of every map point)
 //   occupancy      the occupied voxels at t, instanced boxes of the voxel's edge
+//                  (the map and the occupancy are under slowRoot, the rest under root:
+//                  LayerCache redraws slowRoot only when slowKey() or the camera changed)
 //   plan           the latest planned trajectory at t
 //   horizon        the latest NMPC predicted horizon at t (and its reference, dashed)
 //
@@ -63,6 +65,8 @@ export class ReplayScene {
     this.store = store;
     this.root = new THREE.Group();
     this.root.name = 'replay';
+    this.slowRoot = new THREE.Group();  // the layers that change seldom: the map, the occupancy
+    this.slowRoot.name = 'replay_slow';
     this.vehicle = new VehicleModel(store.manifest.vehicle);
     this.root.add(this.vehicle.group);
     this.paths = {};
@@ -80,7 +84,8 @@ export class ReplayScene {
     this.plan = lineObject('plan', 0x8e44ad, false);
     this.horizon = lineObject('horizon', 0xd62728, false);
     this.horizonRef = lineObject('horizon_reference', 0xd62728, true);
-    this.root.add(this.frame, this.map, this.plan, this.horizon, this.horizonRef);
+    this.root.add(this.frame, this.plan, this.horizon, this.horizonRef);
+    this.slowRoot.add(this.map);
     this.occupancy = null;
     this.deskew = true;
     this.t = 0;
@@ -135,14 +140,14 @@ export class ReplayScene {
     let capacity = 0, voxel = 0;
     for (const r of s.records.occupancy) { capacity += r.added.length / 3; voxel = r.voxel_m; }
     if (capacity > 0 && (!this.occupancy || this.occupancy.instanceMatrix.count < capacity)) {
-      if (this.occupancy) { this.root.remove(this.occupancy); this.occupancy.dispose(); }
+      if (this.occupancy) { this.slowRoot.remove(this.occupancy); this.occupancy.dispose(); }
       this.occupancy = new THREE.InstancedMesh(new THREE.BoxGeometry(voxel, voxel, voxel),
                                                new THREE.MeshLambertMaterial({color: 0x9db4cc}),
                                                capacity);
       this.occupancy.name = 'occupancy';
       this.occupancy.count = 0;
       this.occupancy.frustumCulled = false;
-      this.root.add(this.occupancy);
+      this.slowRoot.add(this.occupancy);
     }
     this.shown = {frame: null, plan: null, horizon: null, occupancyRecords: -1};
     this.builtVersion = s.version;
@@ -208,6 +213,13 @@ export class ReplayScene {
     }
     this.occupancy.count = centres.length / 3;
     this.occupancy.instanceMatrix.needsUpdate = true;
+  }
+
+  // Changes whenever what slowRoot shows changes.
+  slowKey() {
+    const o = this.occupancy;
+    return `${this.builtVersion}|${this.map.visible}|${this.map.geometry.drawRange.count}|` +
+           `${o ? o.visible : ''}|${this.shown.occupancyRecords}`;
   }
 
   // What is drawn now, for the test API and the panel.
