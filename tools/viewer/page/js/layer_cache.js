@@ -66,7 +66,9 @@ export class LayerCache {
       this.lastKey = null;
     }
     camera.updateMatrixWorld();
-    const key = `${slowKey}|${camera.matrixWorld.elements.join(',')}|${camera.projectionMatrix.elements.join(',')}`;
+    // To 1e-6: OrbitControls.update() moves a still camera by rounding errors.
+    const digits = (m) => m.elements.map((x) => x.toFixed(6)).join(',');
+    const key = `${slowKey}|${digits(camera.matrixWorld)}|${digits(camera.projectionMatrix)}`;
     if (key !== this.lastKey) {
       renderer.setRenderTarget(this.target);
       renderer.clear();

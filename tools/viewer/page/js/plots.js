@@ -1,5 +1,7 @@
 // The panel of plots: canvas 2D time series of the whole replay with a cursor at the timeline's
-// time; a click on a plot seeks to the time under the pointer.
+// time; a click on a plot seeks to the time under the pointer. The curves are drawn once (when
+// the series change); the cursor is an element moved over them, so a time step repaints no
+// canvas.
 //
 //   position error  |true_p - ref_p| (|est_p - ref_p| where the truth is NaN)   m
 //   speed           |true_v|                                                    m/s
@@ -48,9 +50,14 @@ export class Plots {
   setSeries(series, span) {
     this.series = series;
     this.span = span;
-    this.cache = [];
+    this.drawn = [];
     while (this.canvases.length < series.length) {
+      const box = document.createElement('div');
+      box.className = 'plotbox';
+      const cursor = document.createElement('div');
+      cursor.className = 'cursor';
       const canvas = document.createElement('canvas');
+      canvas.cursor = cursor;
       canvas.width = 300;
       canvas.height = 80;
       canvas.className = 'plot';
@@ -59,7 +66,8 @@ export class Plots {
         const u = (e.clientX - r.left) / r.width;
         this.onSeek(this.span[0] + u * (this.span[1] - this.span[0]));
       });
-      this.container.appendChild(canvas);
+      box.append(canvas, cursor);
+      this.container.appendChild(box);
       this.canvases.push(canvas);
     }
     this.drawAll();
@@ -70,27 +78,16 @@ export class Plots {
     this.drawAll();
   }
 
-  // Each plot's curve is drawn once into an offscreen canvas; a time step only copies it and
-  // draws the cursor.
   drawAll() {
+    const [t0, t1] = this.span;
+    const u = Math.min(Math.max((this.t - t0) / Math.max(t1 - t0, 1e-9), 0), 1);
     this.series.forEach((s, k) => {
       const canvas = this.canvases[k];
-      if (!this.cache[k]) {
-        this.cache[k] = document.createElement('canvas');
-        this.cache[k].width = canvas.width;
-        this.cache[k].height = canvas.height;
-        this.drawCurve(this.cache[k], s);
+      if (!this.drawn[k]) {
+        this.drawCurve(canvas, s);
+        this.drawn[k] = true;
       }
-      const g = canvas.getContext('2d');
-      g.drawImage(this.cache[k], 0, 0);
-      const [t0, t1] = this.span;
-      const x = ((this.t - t0) / Math.max(t1 - t0, 1e-9)) * canvas.width;
-      g.strokeStyle = '#d62728';
-      g.lineWidth = 1;
-      g.beginPath();
-      g.moveTo(x, 0);
-      g.lineTo(x, canvas.height);
-      g.stroke();
+      canvas.cursor.style.transform = `translateX(${(u * canvas.width).toFixed(1)}px)`;
     });
   }
 

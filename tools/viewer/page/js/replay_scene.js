@@ -2,13 +2,14 @@
 //
 //   vehicle        VehicleModel at the true pose at t (the estimate where the truth is NaN)
 //   path_truth,    the true, estimated and reference positions of the poses up to t, as line
-//   path_estimate, segments between consecutive records where both are known (not NaN)
-//   path_reference
+//   path_estimate, segments between consecutive records where both are known (not NaN); up to
+//   path_reference the last whole second under slowRoot, the rest in path_*_trail
 //   frame          the latest LiDAR frame at t, raw or de-skewed (setDeskew), each point
 //                  coloured by its time within the frame (dark blue first, yellow last)
 //   lio_map        the map at t (the first mapPointCount(t) points of every map point)
 //   occupancy      the occupied voxels at t, instanced boxes of the voxel's edge
-//                  (the map and the occupancy are under slowRoot, the rest under root:
+//                  (the map, the occupancy and the paths up to the last whole second are
+//                  under slowRoot, the rest under root:
 //                  LayerCache redraws slowRoot only when slowKey() or the camera changed)
 //   plan           the latest planned trajectory at t
 //   horizon        the latest NMPC predicted horizon at t (and its reference, dashed)
@@ -69,15 +70,22 @@ export class ReplayScene {
     this.slowRoot.name = 'replay_slow';
     this.vehicle = new VehicleModel(store.manifest.vehicle);
     this.root.add(this.vehicle.group);
+    // A path in two parts on one position buffer: up to the last whole second under slowRoot
+    // (redrawn once a second), from there to t under root (the trail).
     this.paths = {};
     for (const field in kPathNames) {
-      const segments = new THREE.LineSegments(new THREE.BufferGeometry(),
-                                              new THREE.LineBasicMaterial({color: kPathColours[field]}));
-      segments.geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(3), 3));
-      segments.name = kPathNames[field];
-      segments.frustumCulled = false;
-      this.paths[field] = {object: segments, segmentEnd: new Uint32Array(0)};
-      this.root.add(segments);
+      const material = new THREE.LineBasicMaterial({color: kPathColours[field]});
+      const part = (name) => {
+        const segments = new THREE.LineSegments(new THREE.BufferGeometry(), material);
+        segments.name = name;
+        segments.frustumCulled = false;
+        return segments;
+      };
+      const path = {object: part(kPathNames[field]), trail: part(`${kPathNames[field]}_trail`),
+                    segmentEnd: new Uint32Array(0), slowSegments: 0};
+      this.paths[field] = path;
+      this.slowRoot.add(path.object);
+      this.root.add(path.trail);
     }
     this.frame = pointsObject('frame', 0xffffff, 3, true);
     this.map = pointsObject('lio_map', 0x8a939d, 1, false);
@@ -128,7 +136,9 @@ export class ReplayScene {
         positions.set(d.subarray((i + 1) * w + off, (i + 1) * w + off + 3), 6 * k + 3);
         ends[k++] = i + 1;
       }
-      this.paths[field].object.geometry.setAttribute('position', new THREE.BufferAttribute(positions, 3));
+      const attribute = new THREE.BufferAttribute(positions, 3);
+      this.paths[field].object.geometry.setAttribute('position', attribute);
+      this.paths[field].trail.geometry.setAttribute('position', attribute);
       this.paths[field].segmentEnd = ends.subarray(0, k);
     }
     // The map: all points once; update() sets the draw range.
@@ -161,11 +171,19 @@ export class ReplayScene {
     this.vehicle.group.visible = pose !== null;
     if (pose) this.vehicle.setPose(pose.p, pose.q, pose.rotor, t);
     const upTo = pose ? pose.index : -1;
+    const slowUpTo = pose ? lastAtOrBefore(s.poseT.data, s.poseT.n, Math.floor(t)) : -1;
+    // The segments ending at a record <= i.
+    const segments = (ends, i) => {
+      let k = 0, hi = ends.length;
+      while (k < hi) { const m = (k + hi) >> 1; if (ends[m] <= i) k = m + 1; else hi = m; }
+      return k;
+    };
     for (const field in this.paths) {
       const path = this.paths[field];
-      let k = 0, hi = path.segmentEnd.length;  // segments ending at a record <= upTo
-      while (k < hi) { const m = (k + hi) >> 1; if (path.segmentEnd[m] <= upTo) k = m + 1; else hi = m; }
-      path.object.geometry.setDrawRange(0, 2 * k);
+      const k = segments(path.segmentEnd, upTo), kSlow = Math.min(k, segments(path.segmentEnd, slowUpTo));
+      path.slowSegments = kSlow;
+      path.object.geometry.setDrawRange(0, 2 * kSlow);
+      path.trail.geometry.setDrawRange(2 * kSlow, 2 * (k - kSlow));
     }
     const frame = s.latestRecord('frames', t);
     if (frame !== this.shown.frame) {
@@ -218,8 +236,9 @@ export class ReplayScene {
   // Changes whenever what slowRoot shows changes.
   slowKey() {
     const o = this.occupancy;
+    const paths = Object.values(this.paths).map((p) => `${p.object.visible}${p.slowSegments}`).join(',');
     return `${this.builtVersion}|${this.map.visible}|${this.map.geometry.drawRange.count}|` +
-           `${o ? o.visible : ''}|${this.shown.occupancyRecords}`;
+           `${o ? o.visible : ''}|${this.shown.occupancyRecords}|${paths}`;
   }
 
   // What is drawn now, for the test API and the panel.

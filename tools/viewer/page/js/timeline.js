@@ -61,17 +61,22 @@ export class Timeline {
     this.playButton.textContent = 'play';
   }
 
-  seek(t) {
+  // Moves to t. `wall_ms` (from a tick) lets the slider and the label lag by up to 100 ms:
+  // repainting them every animation frame costs a software renderer more than the scene.
+  seek(t, wall_ms = null) {
     this.t = Math.min(Math.max(t, this.span[0]), this.span[1]);
-    if (document.activeElement !== this.slider || !this.playing) this.slider.value = String(this.t);
-    this.label.textContent = `${this.t.toFixed(2)} s / ${this.span[1].toFixed(2)} s`;
+    if (wall_ms === null || !(wall_ms - this.lastDom < 100)) {
+      this.slider.value = String(this.t);
+      this.label.textContent = `${this.t.toFixed(2)} s / ${this.span[1].toFixed(2)} s`;
+      this.lastDom = wall_ms === null ? -Infinity : wall_ms;
+    }
     this.onSeek(this.t);
   }
 
   // Called once an animation frame with the wall clock in ms.
   tick(wall_ms) {
     if (this.following) {
-      this.seek(this.span[1]);
+      this.seek(this.span[1], wall_ms);
       return;
     }
     if (!this.playing) return;
@@ -81,7 +86,7 @@ export class Timeline {
         this.seek(this.span[1]);
         this.pause();
       } else {
-        this.seek(t);
+        this.seek(t, wall_ms);
       }
     }
     this.lastWall = wall_ms;
