@@ -167,7 +167,11 @@ def self_contained_html(page, replay):
     main = '<script type="module" src="js/main.js"></script>'
     if main not in html:
         raise UserError(f'{page}/index.html does not load js/main.js as expected')
-    return html.replace(main, '\n'.join(blocks) + "\n<script type=\"module\">import 'spinner/main.js';</script>")
+    if '<body>' not in html:
+        raise UserError(f'{page}/index.html has no <body>')
+    # The replay first in the body: the page's scripts find it there.
+    html = html.replace('<body>', '<body>\n' + '\n'.join(blocks), 1)
+    return html.replace(main, "<script type=\"module\">import 'spinner/main.js';</script>")
 
 
 def main(argv):

@@ -12,7 +12,8 @@
 //             Chromium, each run in a fresh page; the phases: modules evaluated, replay fetched
 //             and decoded, scene built, first frame drawn
 //   playback  animation frames a second (the page's count over its last second) while playing at
-//             1x near the end, where the map and the frame show the most points
+//             1x near the end, where the map and the frame show the most points, with the camera
+//             still (orbit) and moving with the vehicle (follow)
 // Chromium is started as the tests start it (tests/tools/viewer/browser.js).
 
 'use strict';
@@ -39,7 +40,7 @@ async function main() {
   const dir = path.join(a.study, 'replay');
   let bytes = 0;
   for (const f of fs.readdirSync(dir)) bytes += fs.statSync(path.join(dir, f)).size;
-  console.log(`size: ${(bytes / 1e6).toFixed(1)} MB in ${dir}`);
+  console.log(`size: ${(bytes / 1e6).toFixed(1)} MB in ${dir}; load average ${require('os').loadavg().map((x) => x.toFixed(1)).join(' ')}`);
   const served = await startSpinnerView(a['spinner-view'], [a.study]);
   const browser = await launch();
   try {
@@ -54,21 +55,30 @@ async function main() {
                   `fetched and decoded ${p.loaded.toFixed(0)}, built ${p.built.toFixed(0)}, shown ${p.shown.toFixed(0)})` +
                   (problems.length ? ` problems: ${problems.join('; ')}` : ''));
       if (run === Number(a.runs) - 1) {
-        const [t0, t1] = await page.evaluate(() => spinnerViewer.span());
-        await page.evaluate((t) => { spinnerViewer.setTime(t); spinnerViewer.setSpeed(1); spinnerViewer.play(); },
-                            t1 - Number(a['play-seconds']) - 1.5);
-        await sleep(1500);
-        const fps = [];
-        let shown = null;
-        for (let k = 0; k < Number(a['play-seconds']); ++k) {
-          await sleep(1000);
-          const st = await page.evaluate(() => spinnerViewer.stats());
-          fps.push(st.fps);
-          shown = st.shown;
+        const [, t1] = await page.evaluate(() => spinnerViewer.span());
+        const from = t1 - Number(a['play-seconds']) - 1.5;
+        // orbit: a still camera, the layer cache redraws when the map grows (1 Hz); follow: the
+        // camera moves every frame, so the cache redraws every frame.
+        for (const mode of ['orbit', 'follow']) {
+          await page.evaluate((t, m) => {
+            spinnerViewer.setCamera(m);
+            spinnerViewer.setTime(t);
+            spinnerViewer.setSpeed(1);
+            spinnerViewer.play();
+          }, from, mode);
+          await sleep(1500);
+          const fps = [];
+          let st = null;
+          for (let k = 0; k < Number(a['play-seconds']); ++k) {
+            await sleep(1000);
+            st = await page.evaluate(() => spinnerViewer.stats());
+            fps.push(st.fps);
+          }
+          const sh = st.shown;
+          console.log(`playback at 1x, camera ${mode}, over [${from.toFixed(1)}, ${t1.toFixed(1)}] s: ` +
+                      `${fps.map((f) => f.toFixed(1)).join(', ')} frames/s (page code ${st.tickMs.toFixed(1)} ms a frame), ` +
+                      `${sh.points} points shown (map ${sh.map_points}, frame ${sh.frame_points}), ${sh.voxels} voxels`);
         }
-        console.log(`playback at 1x over [${(t1 - Number(a['play-seconds']) - 1.5).toFixed(1)}, ${t1.toFixed(1)}] s: ` +
-                    `${fps.map((f) => f.toFixed(1)).join(', ')} frames/s, ${shown.points} points shown ` +
-                    `(map ${shown.map_points}, frame ${shown.frame_points}), ${shown.voxels} voxels`);
       }
       await page.close();
     }

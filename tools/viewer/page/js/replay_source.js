@@ -1,5 +1,5 @@
 // Where a replay comes from: a folder on the server (manifest.json and the layers' .bin files
-// fetched from `base`), the same files inlined into a self-contained page (spinner-view --html:
+// fetched from `base`; index.html starts those fetches before the modules load), the same files inlined into a self-contained page (spinner-view --html:
 // <script type="application/octet-stream" id="replay:NAME"> elements holding base64), or a live
 // WebSocket (docs/replay.md "Live": a text manifest, then binary messages
 // u8 layer code, 3 zero bytes, one payload).
@@ -28,6 +28,15 @@ async function fetchFile(base, name, kind) {
     return kind === 'text' ? inline.textContent : base64Bytes(inline.textContent).buffer;
   }
   const url = new URL(name, new URL(base, document.baseURI)).href;
+  const early = window.spinnerPrefetch && window.spinnerPrefetch[url];
+  if (early) {
+    delete window.spinnerPrefetch[url];
+    try {
+      return await early;
+    } catch (e) {
+      // fetched again below, to report what is wrong
+    }
+  }
   let response;
   try {
     response = await fetch(url);
