@@ -5,7 +5,9 @@
 // points cost far more than the copy.
 //
 //   draw(renderer, slowScene, fastScene, camera, slowKey):
-//     if the camera's matrices, the canvas size or slowKey (what the slow layers show) changed:
+//     if the camera moved (its matrices or the canvas size changed) since the last frame:
+//       render slowScene and fastScene to the screen directly, and forget the target
+//     else if the target is stale or slowKey (what the slow layers show) changed:
 //       render slowScene into the target (colour + depth texture)
 //     clear the screen; draw a full-screen triangle: colour = the target's colour (to the output
 //       colour space), gl_FragDepth = the target's depth
@@ -36,8 +38,10 @@ void main() {
 export class LayerCache {
   constructor() {
     this.target = null;
-    this.lastKey = null;
-    this.redraws = 0;
+    this.lastKey = null;     // the slowKey the target holds, null: stale
+    this.lastCamera = null;  // the camera of the last frame
+    this.redraws = 0;  // how often the target was drawn
+    this.direct = 0;   // frames drawn directly (the camera moved)
     // A triangle that covers the screen: (-1,-1), (3,-1), (-1,3).
     const geometry = new THREE.BufferGeometry();
     geometry.setAttribute('position', new THREE.Float32BufferAttribute([-1, -1, 0, 3, -1, 0, -1, 3, 0], 3));
@@ -68,16 +72,28 @@ export class LayerCache {
     camera.updateMatrixWorld();
     // To 1e-6: OrbitControls.update() moves a still camera by rounding errors.
     const digits = (m) => m.elements.map((x) => x.toFixed(6)).join(',');
-    const key = `${slowKey}|${digits(camera.matrixWorld)}|${digits(camera.projectionMatrix)}`;
-    if (key !== this.lastKey) {
+    const cameraKey = `${digits(camera.matrixWorld)}|${digits(camera.projectionMatrix)}|${size.x}x${size.y}`;
+    const autoClear = renderer.autoClear;
+    if (cameraKey !== this.lastCamera) {
+      // A moving camera: the cache would be redrawn and copied every frame; draw directly.
+      this.lastCamera = cameraKey;
+      this.lastKey = null;
+      this.direct += 1;
+      renderer.autoClear = false;
+      renderer.clear();
+      renderer.render(slowScene, camera);
+      renderer.render(fastScene, camera);
+      renderer.autoClear = autoClear;
+      return;
+    }
+    if (slowKey !== this.lastKey) {
       renderer.setRenderTarget(this.target);
       renderer.clear();
       renderer.render(slowScene, camera);
       renderer.setRenderTarget(null);
-      this.lastKey = key;
+      this.lastKey = slowKey;
       this.redraws += 1;
     }
-    const autoClear = renderer.autoClear;
     renderer.autoClear = false;
     renderer.clear();
     renderer.render(this.quadScene, this.quadCamera);

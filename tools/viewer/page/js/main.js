@@ -183,7 +183,7 @@ function exposeApi(viewer) {
       const n = v.frames.length;
       const fps = n > 1 ? (1000 * (n - 1)) / (v.frames[n - 1] - v.frames[0]) : 0;
       const tickMs = n > 0 ? v.tickMs.reduce((x, y) => x + y, 0) / n : 0;
-      return {loadMs, phases, records, shown: v.replay.shownCounts(), fps, tickMs, slowRedraws: v.cache.redraws, live: v.live,
+      return {loadMs, phases, records, shown: v.replay.shownCounts(), fps, tickMs, slowRedraws: v.cache.redraws, directFrames: v.cache.direct, live: v.live,
               following: v.timeline.following};
     },
     // Shows or hides the scene's object of that name (objectNames()).
