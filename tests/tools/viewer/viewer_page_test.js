@@ -9,8 +9,10 @@
 //   - no console error, page error or failed request
 //   - the scene holds the objects the replay calls for (the vehicle's parts, the paths, the
 //     layers the manifest lists), and every layer's record count is the file's
-//   - setTime(t) and a click on the timeline's slider put the vehicle at the pose the file
-//     records for that time (the tests' own reader, tests/tools/viewer/replay_reader.js)
+//   - setTime(t), a click on the timeline's slider and a click on a plot put the vehicle at the
+//     pose the file records for that time (the tests' own reader, replay_reader.js); play moves
+//     the time on and pause stops it; the speed menu sets the speed; the follow camera aims at
+//     the vehicle and the top camera looks down on it
 //   - the map and the occupancy show as many points and voxels as the records up to t add
 //   - the de-skew checkbox and setDeskew switch the frame's points between the recorded raw and
 //     de-skewed positions, which differ
@@ -79,6 +81,41 @@ async function checkViewer(page, problems, replay, what) {
   check(Math.abs(tSlider - (t0 + 0.3 * (t1 - t0))) < 0.05 * (t1 - t0),
         `${what}: a click at 30 % of the slider seeks to ${tSlider} of [${t0}, ${t1}]`);
   checkPose(await page.evaluate(() => spinnerViewer.vehiclePose()), expectedPose(replay, tSlider), `${what}: the slider at ${tSlider}`);
+  // A click on a plot at 50 % of its width seeks to the middle of the span.
+  const plot = await (await page.$('canvas.plot')).boundingBox();
+  await page.mouse.click(plot.x + 0.5 * plot.width, plot.y + plot.height / 2);
+  const tPlot = await page.evaluate(() => spinnerViewer.time());
+  check(Math.abs(tPlot - (t0 + 0.5 * (t1 - t0))) < 0.02 * (t1 - t0),
+        `${what}: a click at 50 % of a plot seeks to ${tPlot} of [${t0}, ${t1}]`);
+  checkPose(await page.evaluate(() => spinnerViewer.vehiclePose()), expectedPose(replay, tPlot), `${what}: the plot click at ${tPlot}`);
+  // Playing moves the time on, pausing stops it; the speed menu sets the speed.
+  await page.select('#speed', '4');
+  check(await page.evaluate(() => spinnerViewer.speed()) === 4, `${what}: the speed menu's 4x is not the speed`);
+  await page.select('#speed', '0.25');  // slow enough not to reach the end before the pause
+  check(await page.evaluate(() => spinnerViewer.speed()) === 0.25, `${what}: the speed menu's 0.25x is not the speed`);
+  await page.evaluate((x) => spinnerViewer.setTime(x), t0);
+  await page.click('#play');
+  await page.waitForFunction((x) => spinnerViewer.time() > x, {timeout: 20000, polling: 50}, t0);
+  await page.click('#play');
+  check(!(await page.evaluate(() => spinnerViewer.playing())), `${what}: the play button did not pause`);
+  const paused = await page.evaluate(() => spinnerViewer.time());
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  check(await page.evaluate(() => spinnerViewer.time()) === paused, `${what}: the time moves while paused`);
+  checkPose(await page.evaluate(() => spinnerViewer.vehiclePose()), expectedPose(replay, paused), `${what}: paused at ${paused}`);
+  // Camera modes: follow aims at the vehicle, top looks down on it.
+  const tc = t0 + 0.4 * (t1 - t0);
+  for (const mode of ['follow', 'top']) {
+    await page.select('#camera', mode);
+    await page.evaluate((x) => spinnerViewer.setTime(x), tc);
+    const cam = await page.evaluate(() => spinnerViewer.cameraPose());
+    const p = expectedPose(replay, tc).p;
+    check(cam.mode === mode && maxAbs(cam.target, p) < 1e-5, `${what}: camera ${mode} aims at ${cam.target}, the vehicle is at ${p}`);
+    if (mode === 'top') {
+      check(Math.hypot(cam.position[0] - p[0], cam.position[1] - p[1]) < 0.01 && cam.position[2] > p[2] + 1,
+            `${what}: camera top at ${cam.position}, not above the vehicle at ${p}`);
+    }
+  }
+  await page.select('#camera', 'orbit');
   // De-skew: the frame shown at 60 % through the flight, both ways.
   const tf = t0 + 0.6 * (t1 - t0);
   await page.evaluate((x) => spinnerViewer.setTime(x), tf);

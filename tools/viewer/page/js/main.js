@@ -201,6 +201,10 @@ function exposeApi(viewer) {
       v.cameras.controls.target.set(...target);
       v.render();
     },
+    cameraPose() {
+      return {mode: v.cameras.mode, position: v.camera.position.toArray(), target: v.cameras.controls.target.toArray()};
+    },
+    speed: () => v.timeline.speed,
     setCamera(mode) { v.cameras.setMode(mode); $('camera').value = mode; v.render(); },
     play() { v.timeline.play(); },
     pause() { v.timeline.pause(); },
