@@ -49,6 +49,9 @@ def replay_dir(study_dir):
     manifest = os.path.join(replay, 'manifest.json')
     if not os.path.isdir(study_dir):
         raise UserError(f'{study_dir} is not a folder')
+    if not os.path.isfile(manifest) and os.path.isfile(os.path.join(study_dir, 'manifest.json')):
+        raise UserError(f'{study_dir} has no replay/manifest.json; it is a replay folder itself: '
+                        f'give the folder that holds it ({os.path.dirname(os.path.abspath(study_dir))})')
     if not os.path.isfile(manifest):
         raise UserError(f'{study_dir} has no replay/manifest.json (was the study run with '
                         'replay.enabled: false?)')

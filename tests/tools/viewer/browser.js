@@ -27,9 +27,7 @@ async function launch() {
     args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
            '--disable-background-networking', '--disable-component-update', '--disable-sync',
            // WebGL on the CPU (SwiftShader): there is no GPU.
-           '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-           // file:// pages may not load other files; the self-contained page needs none.
-           '--allow-file-access-from-files'],
+           '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
   });
   const close = browser.close.bind(browser);
   browser.close = async () => {

@@ -50,6 +50,7 @@ async function main() {
   fs.mkdirSync(empty, {recursive: true});
   refused(bin, [empty], /empty has no replay\/manifest\.json/);
   refused(bin, [path.join(a.work, 'missing')], /missing is not a folder/);
+  refused(bin, [replay(a)], /it is a replay folder itself: give the folder that holds it/);
   refused(bin, [a.study, '--port', 'eighty'], /--port: "eighty" is not a port/);
   refused(bin, [a.study, '--port', '70000'], /--port: "70000" is not a port/);
   refused(bin, ['--live', 'http://127.0.0.1:1/live'], /--live: "http:\/\/127\.0\.0\.1:1\/live" is not a WebSocket URL/);

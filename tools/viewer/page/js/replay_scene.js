@@ -15,7 +15,8 @@
 //   horizon        the latest NMPC predicted horizon at t (and its reference, dashed)
 //
 // update(t) is cheap when t moves and nothing was appended: geometries are rebuilt only when
-// their layer grew (store.version) or the record shown at t changed.
+// their layer grew (store.version; live, at most every rebuildPeriodMs) or the record shown at t
+// changed.
 
 import * as THREE from 'three';
 import {framePoints, kPose} from 'spinner/replay_format.js';
@@ -98,6 +99,10 @@ export class ReplayScene {
     this.deskew = true;
     this.t = 0;
     this.builtVersion = -1;
+    // A live stream appends every few milliseconds: its paths and map are rebuilt at most this
+    // often (the vehicle, the frame, the plan and the horizon follow every record regardless).
+    this.rebuildPeriodMs = store.manifest.live === true ? 250 : 0;
+    this.lastRebuild = -Infinity;
     this.shown = {frame: null, plan: null, horizon: null, occupancyRecords: -1};
   }
 
@@ -165,7 +170,11 @@ export class ReplayScene {
 
   update(t) {
     const s = this.store;
-    if (this.builtVersion !== s.version) this.rebuild();
+    const now = performance.now();
+    if (this.builtVersion !== s.version && !(now - this.lastRebuild < this.rebuildPeriodMs)) {
+      this.rebuild();
+      this.lastRebuild = now;
+    }
     this.t = t;
     const pose = this.poseAt(t);
     this.vehicle.group.visible = pose !== null;
