@@ -8,8 +8,9 @@
 // (u8 layer code, 3 zero bytes, the payload), all layers merged in time order, in two halves.
 // The page, served by `spinner-view --live ws://127.0.0.1:PORT/live`, must after each half hold
 // exactly the records sent, follow the latest time, and show the vehicle at the last pose sent
-// and the last frame sent (de-skewed), as the tests' own reader reads them from the files; with
-// no console error, page error or failed request.
+// and the last frame sent (de-skewed), as the tests' own reader reads them from the files; a
+// seek back stops following and playing to the end resumes it; with no console error, page
+// error or failed request.
 
 'use strict';
 const path = require('path');
@@ -100,6 +101,14 @@ async function main() {
       }
       console.log(`live: ${sent.length} of ${messages.length} records shown, following t=${latest}`);
     }
+    // Scrubbing back stops following; playing up to the latest record follows again.
+    const latest = sent[sent.length - 1].t;
+    await page.evaluate((t) => spinnerViewer.setTime(t), latest - 0.5);
+    check(!(await page.evaluate(() => spinnerViewer.stats().following)), 'live: still following after a seek back');
+    await page.evaluate(() => { spinnerViewer.setSpeed(4); spinnerViewer.play(); });
+    await page.waitForFunction((t) => spinnerViewer.stats().following && spinnerViewer.time() === t,
+                               {timeout: 20000, polling: 50}, latest);
+    console.log('live: a seek back stops following, playing to the end follows again');
     check(problems.length === 0, problems.join('\n'));
   } finally {
     if (viewer) stopChild(viewer.child);

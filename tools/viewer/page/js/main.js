@@ -76,6 +76,7 @@ class Viewer {
     this.frameCamera();
     this.timeline.seek(live ? this.timeline.span[1] : this.timeline.span[0]);
     this.timeline.following = live;
+    this.timeline.live = live;
     const loop = (now) => {
       this.tick(now);
       requestAnimationFrame(loop);

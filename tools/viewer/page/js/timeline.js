@@ -2,7 +2,8 @@
 //
 //   playing:  t += speed * (wall seconds since the last tick), stopping at the span's end
 //   slider:   its value is t (step 1 ms); moving it pauses and seeks
-//   following (live mode): t is the latest record's time at every tick
+//   following (live mode): t is the latest record's time at every tick; scrubbing stops
+//             following, playing up to the latest record resumes it
 //
 // onSeek(t) is called whenever t changes (by a tick, the slider or seek()).
 
@@ -19,6 +20,7 @@ export class Timeline {
     this.span = [0, 0];
     this.playing = false;
     this.following = false;
+    this.live = false;
     this.speed = 1;
     for (const s of kSpeeds) {
       const option = document.createElement('option');
@@ -84,7 +86,8 @@ export class Timeline {
       const t = this.t + this.speed * (wall_ms - this.lastWall) / 1000;
       if (t >= this.span[1]) {
         this.seek(this.span[1]);
-        this.pause();
+        if (this.live) this.following = true;  // caught up with a live stream: follow it again
+        else this.pause();
       } else {
         this.seek(t, wall_ms);
       }
