@@ -131,6 +131,10 @@ class Viewer {
       this.refreshSpan();
       this.spanVersion = this.store.version;
       this.lastRefresh = now;
+      if (!this.framedLive && this.store.pose.n > 0) {  // the first poses of a stream: look at them
+        this.frameCamera();
+        this.framedLive = true;
+      }
     }
     this.timeline.tick(now);
     if (this.replay.builtVersion !== this.store.version) this.replay.update(this.timeline.t);
