@@ -17,7 +17,8 @@
 //   - the de-skew checkbox and setDeskew switch the frame's points between the recorded raw and
 //     de-skewed positions, which differ
 //   - a screenshot of the 3D view alone (the panels hidden) is not blank
-// and a manifest of an unknown version is refused with a visible message naming it.
+// and a manifest of an unknown version and a layer file that ends inside a record are refused
+// with a visible message naming them.
 
 'use strict';
 const fs = require('fs');
@@ -187,6 +188,21 @@ async function main() {
     check(visible && visible.includes('version 99'), `version 99: the message box shows "${visible}"`);
     check(problems.length === 0, `version 99: ${problems.join('\n')}`);
     console.log('unknown version: refused on the page');
+    // A layer's file that ends inside a record is refused, naming the file.
+    const cut = path.join(a.work, 'truncated');
+    fs.mkdirSync(path.join(cut, 'replay'), {recursive: true});
+    for (const f of fs.readdirSync(replayDir)) fs.copyFileSync(path.join(replayDir, f), path.join(cut, 'replay', f));
+    const frames = path.join(cut, 'replay', replay.manifest.layers.frames.file);
+    fs.truncateSync(frames, fs.statSync(frames).size - 10);
+    const truncated = await startSpinnerView(a['spinner-view'], [cut]);
+    children.push(truncated.child);
+    ({page, problems} = await openPage(browser));
+    await page.goto(truncated.url);
+    const cutError = await waitForViewer(page);
+    check(cutError && cutError.includes(replay.manifest.layers.frames.file) && /needs \d+ bytes/.test(cutError),
+          `a truncated frames file: the page says "${cutError}"`);
+    check(problems.length === 0, `truncated: ${problems.join('\n')}`);
+    console.log(`truncated file: refused on the page ("${cutError}")`);
   } finally {
     for (const c of children) stopChild(c);
     await browser.close();
