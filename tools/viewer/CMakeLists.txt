@@ -51,7 +51,7 @@ endforeach()
 add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/bin/spinner-view
   COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/spinner_view.py ${CMAKE_BINARY_DIR}/bin/spinner-view
   DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/spinner_view.py VERBATIM)
-add_custom_target(spinner_viewer ALL DEPENDS ${page_outputs} ${CMAKE_BINARY_DIR}/bin/spinner-view)
+add_custom_target(spinner_viewer_page ALL DEPENDS ${page_outputs} ${CMAKE_BINARY_DIR}/bin/spinner-view)
 
 install(DIRECTORY ${page_dir}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spinner/viewer)
 install(PROGRAMS ${CMAKE_CURRENT_SOURCE_DIR}/spinner_view.py DESTINATION ${CMAKE_INSTALL_BINDIR}

@@ -39,7 +39,7 @@ def page_dir():
         os.path.dirname(os.path.realpath(__file__)), '..', 'share', 'spinner', 'viewer')
     d = os.path.normpath(d)
     if not os.path.isfile(os.path.join(d, 'index.html')):
-        raise UserError(f'the viewer page is not at {d} (no index.html; build the spinner_viewer '
+        raise UserError(f'the viewer page is not at {d} (no index.html; build the spinner_viewer_page '
                         'target, or set SPINNER_VIEWER_PAGE)')
     return d
 
