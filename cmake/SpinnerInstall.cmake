@@ -21,7 +21,7 @@ install(TARGETS ${spinner_exported} spinner_all EXPORT spinnerTargets
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # internal/ folders and *_internal.h headers include a dependency's own (SUNDIALS, Simbody,
 # Embree): not installed; no installed header includes them.
-install(DIRECTORY common systems diagrams physics optimization study vehicle
+install(DIRECTORY common systems diagrams physics optimization study vehicle viewer
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/spinner
   FILES_MATCHING PATTERN "*.h" PATTERN "internal" EXCLUDE PATTERN "*_internal.h" EXCLUDE)
 install(DIRECTORY configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spinner/configs

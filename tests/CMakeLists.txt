@@ -18,6 +18,7 @@ add_subdirectory(systems/estimators)
 add_subdirectory(systems/mapping)
 add_subdirectory(systems/hardware)
 add_subdirectory(optimization)
+add_subdirectory(viewer)
 add_subdirectory(fuzz)
 
 # The layering: no library includes examples/ or tests/, and every header a library includes
