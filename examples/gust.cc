@@ -131,7 +131,8 @@ struct GustConfig {
 
 std::unique_ptr<examples::SimulatedFlight> Fly(const GustConfig& c, const physics::WindFieldParams& wind,
                                                const physics::Scene* lio_scene, const study::StudyOptions& options,
-                                               const std::string& label) {
+                                               const std::string& label,
+                                               const std::filesystem::path& replay_dir = {}) {
   examples::FlightSetup setup{c.flight, std::make_shared<systems::planning::HoverTrajectory>(c.hover), c.hover,
                               options.seed()};
   setup.wind = wind;
@@ -139,6 +140,8 @@ std::unique_ptr<examples::SimulatedFlight> Fly(const GustConfig& c, const physic
   setup.scene = lio_scene;
   setup.integrator = c.integrator;
   setup.progress = {label, c.duration_s, !options.quiet()};
+  setup.replay_dir = replay_dir;
+  setup.replay_study = "gust";
   auto flight = std::make_unique<examples::SimulatedFlight>(setup);
   flight->FlySampled(c.duration_s, c.sample_s);
   flight->Finish();
@@ -155,7 +158,7 @@ void Run(const study::StudyOptions& options, const GustConfig& c, study::Results
   const auto wall0 = std::chrono::steady_clock::now();
   // With estimator = lio the vehicle hovers in lio_scene (the garage's aisle by default).
   const std::unique_ptr<physics::Scene> lio_scene = examples::LoadLioSceneIfNeeded(c.flight, options.config());
-  const auto gusted = Fly(c, c.wind, lio_scene.get(), options, "gust");
+  const auto gusted = Fly(c, c.wind, lio_scene.get(), options, "gust", options.out_dir() / "replay");
   const std::unique_ptr<examples::SimulatedFlight> still =
       c.still_air ? Fly(c, physics::WindFieldParams{}, lio_scene.get(), options, "still air") : nullptr;
   const double late_window_s = std::min(5.0, 0.25 * (c.duration_s - c.gust_on_s));

@@ -239,7 +239,8 @@ struct Mission {
 };
 
 Mission Fly(const NavigateConfig& c, const World& world, examples::FlightParams flight, std::uint64_t seed,
-            const std::string& label, const std::string& ply_path, bool progress) {
+            const std::string& label, const std::string& ply_path, bool progress,
+            const std::filesystem::path& replay_dir = {}) {
   std::shared_ptr<const systems::planning::Trajectory> trajectory;
   double end = 0;
   if (c.onboard()) {
@@ -260,6 +261,8 @@ Mission Fly(const NavigateConfig& c, const World& world, examples::FlightParams 
   setup.scene = &world.built.scene;
   setup.integrator = c.integrator;
   setup.progress = {label, end, progress};
+  setup.replay_dir = replay_dir;
+  setup.replay_study = "navigate";
   Mission m{std::make_unique<examples::SimulatedFlight>(setup)};
   m.flight->EnableMapCoverage(world.built.scene);  // the judge's; nothing without the onboard map
   const Eigen::Vector3d last = world.goals.col(world.goals.cols() - 1);
@@ -371,7 +374,7 @@ void Run(const study::StudyOptions& options, const NavigateConfig& c, study::Res
 
   if (c.study == "mission") {
     const Mission m = Fly(c, world, c.flight, options.seed(), scene, (options.out_dir() / "map.ply").string(),
-                          progress);
+                          progress, options.out_dir() / "replay");
     const examples::MissionOutcome& o = m.outcome;
     SetFlightResults(results, "", m, period_ms);
     // The goals are the whole mission's: a shortened run (max_time_s) assesses none (null).
@@ -420,7 +423,8 @@ void Run(const study::StudyOptions& options, const NavigateConfig& c, study::Res
       const examples::FlightParams plate = c.flight.ForVehicle(vehicle, options.config());  // its spin, its model
       const std::string key = std::to_string(static_cast<int>(std::lround(c.plates_mm[i]))) + "mm";
       const Mission m = Fly(c, world, plate, options.seed(), "plates " + key,
-                            (options.out_dir() / ("map_" + key + ".ply")).string(), progress);
+                            (options.out_dir() / ("map_" + key + ".ply")).string(), progress,
+                            i == 0 ? options.out_dir() / "replay" : std::filesystem::path());  // the first plate's
       SetFlightResults(results, "spin_rates." + key + ".", m, period_ms);
       if (i < c.paper_spins.size()) results->Set("spin_rates." + key + ".paper_spin_rate_rad_s", c.paper_spins[i]);
       examples::WriteMissionFiles(results, options.out_dir(), "_" + key, m.flight->trace(), m.outcome, m.lio.map);

@@ -112,7 +112,8 @@ struct Trial {
 };
 
 Trial Fly(const TrackConfig& c, std::uint64_t seed, bool use_indi, const physics::Scene* lio_scene,
-          const std::string& label, bool progress, const diagrams::FlightStackParams* stack = nullptr) {
+          const std::string& label, bool progress, const diagrams::FlightStackParams* stack = nullptr,
+          const std::filesystem::path& replay_dir = {}) {
   auto lemniscate = std::make_shared<Lemniscate>(c.lemniscate);
   const std::uint64_t key = systems::StreamKey(seed, 0x7a11);
   Eigen::Vector3d offset;
@@ -125,6 +126,8 @@ Trial Fly(const TrackConfig& c, std::uint64_t seed, bool use_indi, const physics
   setup.scene = lio_scene;
   setup.integrator = c.integrator;
   setup.progress = {label, lemniscate->end_time() + 1.0, progress};
+  setup.replay_dir = replay_dir;
+  setup.replay_study = "track";
   examples::SimulatedFlight flight(setup);
 
   // Just after each NMPC update (at start_offset + k dt), once per period.
@@ -154,8 +157,10 @@ void Run(const study::StudyOptions& options, const TrackConfig& c, study::Result
 
   std::vector<Trial> trials;
   for (int i = 0; i < c.trials; ++i) {
+    // replay/: trial 1's flight.
     trials.push_back(Fly(c, options.seed() * 1000 + static_cast<std::uint64_t>(i), c.flight.stack.use_indi, scene,
-                         "trial " + TrialKey(static_cast<size_t>(i)), progress));
+                         "trial " + TrialKey(static_cast<size_t>(i)), progress, nullptr,
+                         i == 0 ? options.out_dir() / "replay" : std::filesystem::path()));
   }
   Trial direct;
   if (c.ablation) direct = Fly(c, options.seed() * 1000, false, scene, "nmpc only", progress);

@@ -73,6 +73,8 @@ bool ReplayRecorder::Take(Layer layer, double t) {
   return true;
 }
 
+void ReplayRecorder::Pass(Layer layer, double t) { Take(layer, t); }
+
 void ReplayRecorder::Send(Layer layer) {
   for (RecordSink* s : sinks_) s->Write(layer, buffer_.data(), buffer_.size());
   ++count_[Index(layer)];

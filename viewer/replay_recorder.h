@@ -56,6 +56,9 @@ class ReplayRecorder {
 
   /// Whether a record of `layer` at `t` would be taken (always for frames and plans).
   bool Due(Layer layer, double t) const;
+  /// The period due at `t` passes without a record (the caller had nothing new): the next is
+  /// due at the next multiple of the period, as if a record had been taken.
+  void Pass(Layer layer, double t);
 
   void RecordPose(const PoseRecord& r);
   void RecordHorizon(const HorizonRecord& r);

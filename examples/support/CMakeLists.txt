@@ -10,6 +10,7 @@ spinner_library(NAME spinner_examples_support INTERNAL
     flight_config.cc
     spinner_config.cc
     simulated_flight.cc
+    stack_replay.cc
     recovery.cc
     mission.cc
     mission_scene.cc
@@ -34,4 +35,4 @@ spinner_library(NAME spinner_examples_support INTERNAL
   DEPS spinner_study spinner_sweep nlohmann_json::nlohmann_json spinner_simulator spinner_diagrams spinner_physics
        spinner_systems_primitives spinner_systems_sensors spinner_systems_controllers spinner_systems_planning
        spinner_diagrams_spinner spinner_realtime spinner_systems_hardware spinner_systems_framework
-       spinner_systems_estimators spinner_systems_mapping spinner_vehicle)
+       spinner_systems_estimators spinner_systems_mapping spinner_vehicle spinner_viewer)

@@ -27,6 +27,8 @@
 ///            harmonics [n]; lidar_imu also time_offset_s
 ///     lidar: extrinsic_error_rad [3], extrinsic_error_m [3], self_returns,
 ///            self_return_arm_radius_m, self_return_blade_fraction, despun
+///   replay: enabled, pose_rate_hz, horizon_rate_hz, frame_points, map_period_s, plan_samples
+///          (viewer::ReplayParams; docs/replay.md)
 ///   execution:
 ///     nmpc, lio: latency (none | constant | measured | samples), latency_s, latency_scale,
 ///            latency_samples_ms [n], priority

@@ -9,9 +9,11 @@
 #include <utility>
 
 #include "examples/support/flight_config.h"
+#include "examples/support/stack_replay.h"
 #include "spinner/diagrams/diagram_builder.h"
 #include "spinner/study/csv_table.h"
 #include "spinner/systems/controllers/nmpc.h"
+#include "spinner/viewer/replay_writer.h"
 
 namespace spinner::examples {
 namespace {
@@ -147,15 +149,35 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
   if (stack_.mission != nullptr) mission_context_ = &diagram_->GetSubsystemContext(*stack_.mission, root);
   bar_ = std::make_unique<study::ProgressBar>(setup.progress.label, setup.progress.end_time_s,
                                               setup.progress.enabled);
+  if (setup.flight.replay.enabled && !setup.replay_dir.empty()) {
+    std::vector<viewer::RecordSink*> sinks = setup.replay_sinks;
+    viewer::ReplayManifest manifest;
+    manifest.study = setup.replay_study;
+    manifest.vehicle = ReplayGeometry(setup.flight.vehicle, vp.lidar);
+    replay_ = std::make_unique<StackReplay>(setup.flight.replay, *diagram_, root, stack_, sinks);
+    manifest.layers = replay_->Layers();
+    replay_writer_ = std::make_unique<viewer::ReplayWriter>(setup.replay_dir, manifest);
+    replay_->recorder().AddSink(replay_writer_.get());
+  }
   simulator_->set_monitor([this](const systems::Context& c) { OnStep(c); });
   simulator_->Initialize();
+  if (replay_ != nullptr) SampleReplay(root.get_time());
   wall0_ = WallNow();
 }
 
 SimulatedFlight::~SimulatedFlight() = default;
 
+void SimulatedFlight::SampleReplay(double t) {
+  const physics::SpinnerState x = TrueState();
+  const ReplayTruth truth{x.p_W, x.q_WB, x.v_W, x.w_B, x.rotor_rpm};
+  replay_->Sample(t, &truth);
+}
+
+const viewer::ReplayManifest* SimulatedFlight::replay_manifest() const { return replay_manifest_; }
+
 void SimulatedFlight::OnStep(const systems::Context& root) {
   bar_->Update(root.get_time());
+  if (replay_ != nullptr) SampleReplay(root.get_time());
   const Eigen::VectorXd& s = NmpcStatsNow();
   if (s[systems::NmpcStats::kSolves] != last_solves_) {
     last_solves_ = s[systems::NmpcStats::kSolves];
@@ -288,6 +310,7 @@ Eigen::VectorXd SimulatedFlight::MissionStatusNow() const {
 
 void SimulatedFlight::Finish() {
   if (coverage_ != nullptr && !coverage_path_.empty()) ObserveCoverage();
+  if (replay_writer_ != nullptr && replay_manifest_ == nullptr) replay_manifest_ = &replay_writer_->Finish();
   bar_->Finish();
   wall_s_ = WallNow() - wall0_;
 }

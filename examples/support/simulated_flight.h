@@ -29,6 +29,10 @@
 ///   the flown path (MapCoverage, map_coverage.h): every period_s of simulated time, Record()
 ///   hands the true positions it recorded since the last time to MapCoverage::Observe (with
 ///   the map as it is then), and Finish() the rest; the wall time of each call.
+/// * with FlightParams::replay.enabled and FlightSetup::replay_dir set, the replay
+///   (docs/replay.md): a StackReplay (stack_replay.h) samples the flight after every step (and
+///   once at the start) with the plant's true state, into a viewer::ReplayWriter at replay_dir
+///   and FlightSetup::replay_sinks; Finish() writes its manifest.
 /// Recording changes nothing in the flight: it evaluates output ports only.
 
 #include <cstdint>
@@ -53,7 +57,15 @@
 #include "examples/support/spinner_config.h"
 #include "spinner/study/progress_bar.h"
 
+namespace spinner::viewer {
+class RecordSink;
+class ReplayWriter;
+struct ReplayManifest;
+}  // namespace spinner::viewer
+
 namespace spinner::examples {
+
+class StackReplay;
 
 struct FlightSetup {
   FlightParams flight;  ///< the vehicle, its stack, the state feed
@@ -69,6 +81,12 @@ struct FlightSetup {
     double end_time_s = 0.0;
     bool enabled = false;
   } progress{};  ///< the progress bar
+  /// The replay's folder (the study's out_dir / "replay"); empty: none. Written only with
+  /// flight.replay.enabled.
+  std::filesystem::path replay_dir{};
+  std::string replay_study{};  ///< manifest.json's "study"
+  /// More sinks for the same records (a live stream); must outlive the flight.
+  std::vector<viewer::RecordSink*> replay_sinks{};
 };
 
 /// For a study without a scene of its own: the world its flights fly in with estimator = lio
@@ -178,6 +196,8 @@ class SimulatedFlight {
   double nmpc_solves() const;
   long long integrator_steps() const;
   double trim_yaw_rate_rad_s() const { return trim_yaw_rate_; }
+  /// The replay's manifest once Finish() wrote it (null without a replay, or before).
+  const viewer::ReplayManifest* replay_manifest() const;
   /// Wall time from the end of construction to Finish() (or now).
   double wall_s() const;
 
@@ -190,6 +210,7 @@ class SimulatedFlight {
  private:
   void OnStep(const systems::Context& root);
   void ObserveCoverage();
+  void SampleReplay(double t);
 
   std::shared_ptr<const systems::planning::Trajectory> trajectory_;
   std::unique_ptr<systems::Diagram> diagram_;
@@ -217,6 +238,9 @@ class SimulatedFlight {
   bool coverage_started_ = false;
   std::vector<Eigen::Vector3d> coverage_path_;
   std::vector<double> coverage_ms_;
+  std::unique_ptr<viewer::ReplayWriter> replay_writer_;
+  std::unique_ptr<StackReplay> replay_;
+  const viewer::ReplayManifest* replay_manifest_ = nullptr;
 };
 
 }  // namespace spinner::examples

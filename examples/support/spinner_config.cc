@@ -201,6 +201,16 @@ void FlightParams::Serialize(study::Archive* a) {
     lidar = sensors.lidar;
     lidar_despun = sensors.lidar_despun;
   });
+  VisitReplay(a, &replay);
+}
+
+void VisitReplay(study::Archive* a, viewer::ReplayParams* r) {
+  a->Visit("replay.enabled", &r->enabled);
+  a->Visit("replay.pose_rate_hz", &r->pose_rate_hz, Positive(1e4));
+  a->Visit("replay.horizon_rate_hz", &r->horizon_rate_hz, Positive(1e4));
+  a->Visit("replay.frame_points", &r->frame_points, Between(2, 1000000));
+  a->Visit("replay.map_period_s", &r->map_period_s, Positive(3600.0));
+  a->Visit("replay.plan_samples", &r->plan_samples, Between(2, 100000));
 }
 
 void VisitTurbulence(study::Archive* a, const std::string& prefix, bool has_enabled,

@@ -29,6 +29,7 @@
 #include "spinner/study/archive.h"
 #include "spinner/systems/controllers/hover_controller.h"
 #include "spinner/systems/sensors/state_sensor.h"
+#include "spinner/viewer/replay_recorder.h"
 
 namespace spinner::examples {
 
@@ -59,13 +60,15 @@ struct FlightParams {
   /// sensors.lidar.despun: the vehicle's (SimulatedVehicleParams::lidar_despun); the stack's
   /// own flag (stack.lidar_despun) is loaded from the same key.
   bool lidar_despun = false;
+  /// replay.*: what the flight's replay/ records (docs/replay.md).
+  viewer::ReplayParams replay;
   // Out of line: the struct is large, and inlining its members' construction into every study
   // only costs compile time (and trips GCC's -Wmaybe-uninitialized on the Eigen members).
   FlightParams();
   ~FlightParams();
   FlightParams(const FlightParams&);
   FlightParams& operator=(const FlightParams&);
-  /// VisitSpinner and VisitFlight, then LoadSimulatedSensors (flight_config.h).
+  /// VisitSpinner and VisitFlight, then LoadSimulatedSensors (flight_config.h) and VisitReplay.
   void Serialize(study::Archive* archive);
   /// The stack flies on its own LIO (estimator: lio).
   bool lio() const { return stack.estimator == diagrams::FlightStackParams::Estimator::kLio; }
@@ -75,6 +78,9 @@ struct FlightParams {
   /// damping from the vehicle's steady spin rate (SpinnerPlant::CalcSteadyYawRate).
   FlightParams ForVehicle(const physics::SpinnerParams& vehicle, const study::Config& config) const;
 };
+
+/// replay.* (flight_config.h's keys) into `*replay`, each range-checked.
+void VisitReplay(study::Archive* archive, viewer::ReplayParams* replay);
 
 /// Dryden turbulence (physics/wind_field.h) under `prefix`: `<prefix>.enabled` (if
 /// `has_enabled`; otherwise it is on), sigma_m_s [3], length_scale_m [3], convection_speed_m_s.

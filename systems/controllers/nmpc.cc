@@ -41,6 +41,9 @@ struct NmpcPlan {
   // With latency compensation: the thrusts output by the last updates, oldest first (before
   // the first update: the initial output), enough to cover [t - L - T, t].
   std::vector<Eigen::Vector3d> commands;
+  // The reference positions of the last update's nodes (k = 0..N; NaN before the first):
+  // what GetReferencePositions reports beside the plan. Sized at construction.
+  std::vector<Eigen::Vector3d> reference_positions;
 };
 
 }  // namespace
@@ -155,6 +158,8 @@ Nmpc::Nmpc(const vehicle::VehicleModel& model, const NmpcParams& params)
   initial.head<3>() = hover_thrusts_.cwiseMax(u_min_).cwiseMin(u_max_);
   outputs_ = DeclareDiscreteState(initial);
   NmpcPlan no_plan;
+  no_plan.reference_positions.assign(static_cast<std::size_t>(params_.horizon_stages) + 1,
+                                     Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
   if (params_.latency_compensation_s > 0.0) {
     const int m = static_cast<int>(std::ceil(params_.latency_compensation_s / period_s() - 1e-9)) + 1;
     no_plan.commands.assign(static_cast<size_t>(m), initial.head<3>());
@@ -188,6 +193,16 @@ std::vector<BodyState::Vector<double>> Nmpc::GetPlannedStates(const Context& con
   for (int k = 0; k <= params_.horizon_stages; ++k)
     out.push_back(plan.solution.x.segment<NmpcModel::NX>(k * nz));
   return out;
+}
+
+std::vector<Eigen::Vector3d> Nmpc::GetReferencePositions(const Context& context) const {
+  const NmpcPlan& plan = context.get_abstract_state<NmpcPlan>(plan_);
+  if (!std::isfinite(plan.time_s)) return {};
+  return plan.reference_positions;
+}
+
+double Nmpc::GetPlanTime(const Context& context) const {
+  return context.get_abstract_state<NmpcPlan>(plan_).time_s;
 }
 
 std::vector<Eigen::Vector3d> Nmpc::GetPlannedInputs(const Context& context) const {
@@ -262,6 +277,7 @@ void Nmpc::Update(const Context& context, State* state) const {
       ShiftReferenceHorizon(reference, latency, &ws.shifted_reference);
       ref = &ws.shifted_reference;
     }
+    for (int k = 0; k <= n; ++k) plan.reference_positions[static_cast<size_t>(k)] = ref->points[static_cast<size_t>(k)].position;
     bool reference_ok = x.allFinite();
     for (int k = 0; k <= n && reference_ok; ++k) {
       const planning::ReferencePoint& r = ref->points[static_cast<size_t>(k)];

@@ -152,6 +152,12 @@ class Nmpc final : public LeafSystem {
   /// state the plan started from: the measured one, or with latency compensation the
   /// predicted one.
   std::vector<vehicle::BodyState::Vector<double>> GetPlannedStates(const Context& context) const;
+  /// The reference positions p_ref of the nodes k = 0..N that the last update planned against
+  /// (with latency compensation, the shifted reference), W; empty before the first update. With
+  /// GetPlannedStates, the predicted horizon a viewer draws; reading them changes nothing.
+  std::vector<Eigen::Vector3d> GetReferencePositions(const Context& context) const;
+  /// The time of the update that last solved or shifted the plan (NaN before the first).
+  double GetPlanTime(const Context& context) const;
   /// The current plan's inputs u_0..u_{N-1}, N (empty before the first solve).
   std::vector<Eigen::Vector3d> GetPlannedInputs(const Context& context) const;
 

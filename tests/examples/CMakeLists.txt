@@ -49,3 +49,9 @@ add_test(NAME examples_downstream_install_and_build
           -DCXX=${CMAKE_CXX_COMPILER}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/downstream_test.cmake)
 set_tests_properties(examples_downstream_install_and_build PROPERTIES TIMEOUT 600)
+# A study's replay/ read back against its truth (spinner-navigate, a short forest mission).
+spinner_test(NAME examples_replay_test SOURCES replay_test.cc
+  DEPS nlohmann_json::nlohmann_json spinner_examples_support spinner_viewer spinner_study spinner_physics
+       spinner_deps_sundials_simbody)
+target_compile_definitions(examples_replay_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(examples_replay_test spinner-navigate)

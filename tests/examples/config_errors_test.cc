@@ -102,6 +102,15 @@ TEST(ConfigErrorsTest, TheSimulatedSensorsErrorsAreRangeChecked) {
                 "sensors.lidar.despun", "--set sensors.lidar.despun=true");
 }
 
+TEST(ConfigErrorsTest, TheReplaysKeysAreRangeChecked) {
+  ExpectRefused("track", "--set replay.pose_rate_hz=0", "replay.pose_rate_hz", "--set replay.pose_rate_hz=0");
+  ExpectRefused("gust", "--set replay.horizon_rate_hz=-1", "replay.horizon_rate_hz", "--set replay.horizon_rate_hz=-1");
+  ExpectRefused("navigate", "--set replay.frame_points=1", "replay.frame_points", "--set replay.frame_points=1");
+  ExpectRefused("navigate", "--set replay.map_period_s=1e9", "replay.map_period_s", "--set replay.map_period_s=1e9");
+  ExpectRefused("track", "--set replay.plan_samples=1.5", "replay.plan_samples", "--set replay.plan_samples=1.5");
+  ExpectRefused("gust", "--set replay.enabled=maybe", "replay.enabled", "--set replay.enabled=maybe");
+}
+
 TEST(ConfigErrorsTest, TheHardwareApplicationChecksItsAddressesBeforeItBinds) {
   ExpectRefused("fly", "--set fcu.address=localhost", "fcu.address", "--set fcu.address=localhost");
   ExpectRefused("fly", "--set livox.bind_address=300.1.1.1", "livox.bind_address", "--set livox.bind_address=300.1.1.1");

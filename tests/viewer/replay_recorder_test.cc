@@ -63,6 +63,9 @@ TEST(ReplayRecorderTest, FramesAndPlansAreAllTakenTheMapAtItsPeriod) {
   EXPECT_TRUE(recorder.Due(Layer::kLioMap, 0.5));
   EXPECT_TRUE(recorder.Due(Layer::kOccupancy, 0.4));  // its own clock
   EXPECT_TRUE(recorder.Due(Layer::kFrames, 0.4));
+  recorder.Pass(Layer::kOccupancy, 0.4);  // nothing new: the next is due at 0.5
+  EXPECT_FALSE(recorder.Due(Layer::kOccupancy, 0.45));
+  EXPECT_TRUE(recorder.Due(Layer::kOccupancy, 0.5));
   recorder.RecordPlan({0.1, 0.1, 1.0, {{0, 0, 0}, {1, 1, 1}}});
   recorder.RecordPlan({0.15, 0.15, 1.0, {{0, 0, 0}, {1, 1, 1}}});
   EXPECT_EQ(recorder.records(Layer::kPlans), 2u);
