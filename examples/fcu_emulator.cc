@@ -49,6 +49,8 @@
 //     (how often and how far it fell behind the wall clock by more than lag_bound_ms; each
 //     event also prints a warning line on stderr), realtime.{sched_fifo, memory_locked,
 //     environment}, realtime.speed;
+//   replay/ (docs/replay.md; replay.enabled: false turns it off): the true poses, velocity, body
+//     rates and rotor speeds at csv_rate_hz (or replay.pose_rate_hz if lower), written after the run;
 //   fcu_emulator.csv: the true state at csv_rate_hz (t, x, y, z, roll, pitch, tilt, yaw rate,
 //     error, rotor rpm, rpm_cmd, failsafe).
 // GCC 12 reports a false -Wmaybe-uninitialized for a string member of the config (in the
@@ -64,6 +66,9 @@
 #include <string>
 
 #include "examples/support/fcu_emulator_runner.h"
+#include "examples/support/fcu_emulator_truth.h"
+#include "examples/support/flight_config.h"
+#include "examples/support/stack_replay.h"
 #include "examples/support/spinner_config.h"
 #include "spinner/physics/scene_generators.h"
 #include "spinner/study/study_options.h"
@@ -121,13 +126,14 @@ const study::StudySpec kSpec{
     "The simulated SPINNER (plant, FCU IMU, ESC telemetry, Mid-360 and its IMU in a scene) behind the wire protocols "
     "of the real drone: MAVLink 2 over UDP as the Kakute H7, Livox SDK2 over UDP as the Mid-360, in real time or in "
     "lockstep with the flyer's commands, for hardware-in-the-loop tests.",
-    std::string(physics::DefaultSpinnerYaml()) + kEmulatorYaml};
+    std::string(physics::DefaultSpinnerYaml()) + kEmulatorYaml + std::string(examples::ReplayConfigYaml())};
 
 struct EmulatorConfig {
   physics::SpinnerParams vehicle;
   examples::EmulatorRigParams rig;
   std::string scene;
   physics::WindFieldParams wind;
+  viewer::ReplayParams replay;
 
   void Serialize(study::Archive* a) {
     examples::VisitSpinner(a, &vehicle);
@@ -189,6 +195,7 @@ struct EmulatorConfig {
                "the SDK2 control plane speaks IPv4: host_address must be an IPv4 address with control: true");
     a->Visit("wind.constant_m_s", &wind.constant_m_s, Between(-50.0, 50.0));
     examples::VisitTurbulence(a, "wind.turbulence", true, &wind.dryden);
+    examples::VisitReplay(a, &replay);
   }
 };
 
@@ -218,6 +225,9 @@ void Run(const study::StudyOptions& options, const EmulatorConfig& c, study::Res
     }
   }
   runner.Finish(results, options.out_dir());
+  // replay/: the truth's poses, written after the run.
+  examples::WriteTruthReplay(options.out_dir() / "replay", c.replay, examples::ReplayGeometry(c.vehicle, systems::LidarParams{}),
+                             runner.truth());
   if (!options.quiet()) std::fprintf(stderr, "spinner-fcu-emulator: stopped (%s)\n", runner.reason().c_str());
 }
 

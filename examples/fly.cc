@@ -47,6 +47,8 @@
 #include "examples/support/fcu_frame_loop.h"
 #include "examples/support/flight_config.h"
 #include "examples/support/hardware_log.h"
+#include "examples/support/replay_tap.h"
+#include "examples/support/stack_replay.h"
 #include "examples/support/spinner_config.h"
 #include "spinner/diagrams/diagram_builder.h"
 #include "spinner/diagrams/realtime/realtime_executor.h"
@@ -57,6 +59,7 @@
 #include "spinner/systems/hardware/flight_supervisor.h"
 #include "spinner/systems/hardware/link_watchdog.h"
 #include "spinner/systems/planning/hover_trajectory.h"
+#include "spinner/viewer/replay_writer.h"
 
 namespace spinner {
 namespace {
@@ -252,6 +255,24 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   const double longest_s = duration + descent_s + sp.landing_timeout_s + sp.cut_after_s + 1.0;
   const examples::HardwareLog log =
       examples::AddHardwareLog(&builder, v, stack, sample_s, longest_s, stack_params.nmpc.rate_hz);
+  // replay/ (docs/replay.md): sampled on the loop thread at replay.pose_rate_hz, only encoded
+  // there (the ReplayWriter's thread writes the files); the estimate, reference, commanded
+  // rotor speeds and horizon -- no truth, and no frames or LIO map (the LIO's filter is its
+  // worker's). The wall time of each sample goes to results.json's replay.sample_us.
+  std::unique_ptr<examples::StackReplay> replay;
+  std::vector<double> replay_us;
+  if (c.flight.replay.enabled) {
+    replay_us.reserve(static_cast<std::size_t>(std::min(longest_s * c.flight.replay.pose_rate_hz + 16, 1e6)));
+    builder.AddNamedSystem<examples::ReplayTap>(
+        "replay_tap", 1.0 / c.flight.replay.pose_rate_hz, 0.0, [&replay, &replay_us](double t) {
+          if (replay == nullptr) return;
+          const auto w0 = std::chrono::steady_clock::now();
+          replay->Sample(t, nullptr);
+          if (replay_us.size() < replay_us.capacity()) {
+            replay_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - w0).count());
+          }
+        });
+  }
   auto diagram = builder.Build();
 
   systems::RealtimeExecutorOptions eo;
@@ -264,6 +285,17 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   };
   systems::RealtimeExecutor executor(*diagram, eo);
   executor_ptr = &executor;
+  std::unique_ptr<viewer::ReplayWriter> replay_writer;
+  if (c.flight.replay.enabled) {
+    replay = std::make_unique<examples::StackReplay>(c.flight.replay, *diagram, executor.get_context(), stack,
+                                                     std::vector<viewer::RecordSink*>{}, /*read_lio=*/false);
+    viewer::ReplayManifest manifest;
+    manifest.study = "fly";
+    manifest.vehicle = examples::ReplayGeometry(c.flight.vehicle, systems::LidarParams{});
+    manifest.layers = replay->Layers();
+    replay_writer = std::make_unique<viewer::ReplayWriter>(options.out_dir() / "replay", manifest);
+    replay->recorder().AddSink(replay_writer.get());
+  }
   // Event-driven: an arriving FCU datagram runs the IMU source, INDI and the command at once.
   std::unique_ptr<examples::FcuFrameLoop> frame_loop;
   if (event_driven) frame_loop = std::make_unique<examples::FcuFrameLoop>(&executor, *diagram, v, stack);
@@ -277,6 +309,12 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   const auto wall0 = std::chrono::steady_clock::now();
   const systems::StopReason reason = executor.Run();
   frame_loop.reset();
+  if (replay_writer != nullptr) {
+    replay_writer->Finish();
+    results->Set("replay.sample_us.median", replay_us.empty() ? std::nullopt : std::optional(study::Percentile(replay_us, 0.5)));
+    results->Set("replay.sample_us.p99", replay_us.empty() ? std::nullopt : std::optional(study::Percentile(replay_us, 0.99)));
+    results->Set("replay.sample_us.max", replay_us.empty() ? std::nullopt : std::optional(study::Percentile(replay_us, 1.0)));
+  }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (reason == systems::StopReason::kDuration) {  // the backstop: no safe state was called
     for (int i = 0; i < 5; ++i) stops_sent += motors->SendStop(executor.get_context().get_time()) ? 1 : 0;

@@ -11,6 +11,7 @@ spinner_library(NAME spinner_examples_support INTERNAL
     spinner_config.cc
     simulated_flight.cc
     stack_replay.cc
+    replay_tap.cc
     recovery.cc
     mission.cc
     mission_scene.cc

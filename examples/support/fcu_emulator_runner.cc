@@ -185,6 +185,7 @@ void EmulatorRunner::Sample() {
   x.p_W = s.p_W;
   x.q_WB = s.q_WB;
   x.w_B = s.w_B;
+  x.v_W = s.v_W;
   x.rotor_rpm = s.rotor_rpm;
   x.rpm_cmd = rig_.source->get_rpm_cmd_output_port().Eval(*rig_.source_context).head<3>();
   const Eigen::VectorXd& status = rig_.source->get_status_output_port().Eval(*rig_.source_context);

@@ -134,6 +134,8 @@ class EmulatorRunner {
   bool WaitForArming();
   void RunClocked();
   void RunLockstep();
+  /// The true state sampled so far (at csv_rate_hz).
+  const TruthLog& truth() const { return log_; }
   /// Sets the results' keys (see examples/fcu_emulator.cc) and writes out/fcu_emulator.csv.
   void Finish(study::Results* results, const std::filesystem::path& out);
   /// "duration", "signal", "command_silence" or "arm_timeout".

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "spinner/study/csv_writer.h"
+#include "spinner/viewer/replay_writer.h"
 
 namespace spinner::examples {
 namespace {
@@ -93,6 +94,30 @@ double LagHistogram::Percentile(double q) const {
     if (static_cast<double>(seen) >= rank && seen > 0) return std::min(max_, (b + 1) * kBinMs);
   }
   return max_;
+}
+
+void WriteTruthReplay(const std::filesystem::path& dir, const viewer::ReplayParams& params,
+                      const viewer::VehicleGeometry& vehicle, const TruthLog& log) {
+  if (!params.enabled) return;
+  viewer::ReplayManifest manifest;
+  manifest.study = "fcu_emulator";
+  manifest.vehicle = vehicle;
+  manifest.layers = {{viewer::Layer::kPoses}};
+  viewer::ReplayWriter writer(dir, manifest);
+  viewer::ReplayRecorder recorder(params, {&writer});
+  constexpr double kRpmToRadS = 2.0 * 3.14159265358979323846 / 60.0;
+  for (const TruthSample& x : log.samples()) {
+    viewer::PoseRecord r;
+    r.t = x.t;
+    r.true_p = x.p_W.cast<float>();
+    const Eigen::Quaterniond q = x.q_WB.normalized();
+    r.true_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()).cast<float>();
+    r.v_W = x.v_W.cast<float>();
+    r.omega_B = x.w_B.cast<float>();
+    r.rotor_rad_s = (kRpmToRadS * x.rotor_rpm).cast<float>();
+    recorder.RecordPose(r);
+  }
+  writer.Finish();
 }
 
 }  // namespace spinner::examples

@@ -18,6 +18,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "spinner/viewer/replay_manifest.h"
+#include "spinner/viewer/replay_recorder.h"
+
 namespace spinner::examples {
 
 struct TruthSample {
@@ -25,6 +28,7 @@ struct TruthSample {
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();
   Eigen::Vector3d w_B = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d rotor_rpm = Eigen::Vector3d::Zero();
   Eigen::Vector3d rpm_cmd = Eigen::Vector3d::Zero();
   bool failsafe = false;
@@ -58,6 +62,14 @@ class TruthLog {
  private:
   std::vector<TruthSample> samples_;
 };
+
+/// The emulator's replay (docs/replay.md) at `dir`: the poses layer alone, from the truth log
+/// after the run (no file I/O while it flies) -- the true pose, velocity, body rates and rotor
+/// speeds, no estimate or reference (NaN); at params.pose_rate_hz or the log's rate
+/// (csv_rate_hz), whichever is lower. Nothing if !params.enabled. @throws std::runtime_error
+/// as viewer::ReplayWriter.
+void WriteTruthReplay(const std::filesystem::path& dir, const viewer::ReplayParams& params,
+                      const viewer::VehicleGeometry& vehicle, const TruthLog& log);
 
 /// Lateness samples (ms, >= 0) in a fixed histogram of 10 us bins up to 1 s (beyond: the last
 /// bin), with the exact maximum and mean: no allocation per sample, any run length.

@@ -165,16 +165,6 @@ sensors:
     # body's state (flight_stack.h). Needs estimator: lio (without the LIO there is no LiDAR);
     # excludes self_returns.
     despun: false
-# The replay the browser viewer shows (docs/replay.md, viewer/replay_recorder.h): replay/ in the
-# study's output folder, the flight's poses, the NMPC's horizon, the LiDAR frames, the maps and
-# the plans at these rates.
-replay:
-  enabled: true                          # false: no replay/ folder
-  pose_rate_hz: 100.0                    # the vehicle's true and estimated pose, reference, rotor speeds
-  horizon_rate_hz: 20.0                  # the NMPC's predicted horizon, at most this often
-  frame_points: 2000                     # the point budget of a LiDAR frame (an even stride through it)
-  map_period_s: 1.0                      # the LIO map's growth and the occupancy map's changes
-  plan_samples: 40                       # samples along each planned trajectory
 # Execution groups (diagrams/execution_group.h): the NMPC and the LIO can update off the fast
 # chain (trajectory -> INDI -> motors). On hardware (spinner-fly) each runs on a worker thread of
 # its own; in a simulation its result is published `latency` after its trigger, so that a study
@@ -194,6 +184,19 @@ execution:
     latency_scale: 1.0
     latency_samples_ms: []
     priority: 65
+)";
+
+// replay.*: a section of its own, for spinner-fcu-emulator (no flight stack) too.
+constexpr const char* kReplayYaml = R"(# The replay the browser viewer shows (docs/replay.md, viewer/replay_recorder.h): replay/ in the
+# study's output folder, the flight's poses, the NMPC's horizon, the LiDAR frames, the maps and
+# the plans at these rates.
+replay:
+  enabled: true                          # false: no replay/ folder
+  pose_rate_hz: 100.0                    # the vehicle's true and estimated pose, reference, rotor speeds
+  horizon_rate_hz: 20.0                  # the NMPC's predicted horizon, at most this often
+  frame_points: 2000                     # the point budget of a LiDAR frame (an even stride through it)
+  map_period_s: 1.0                      # the LIO map's growth and the occupancy map's changes
+  plan_samples: 40                       # samples along each planned trajectory
 )";
 
 template <int N>
@@ -227,10 +230,15 @@ int WholeNumber(const study::Config& c, const std::string& key) {
 
 }  // namespace
 
-std::string_view FlightConfigYaml() { return kYaml; }
+std::string_view FlightConfigYaml() {
+  static const std::string yaml = std::string(kYaml) + kReplayYaml;
+  return yaml;
+}
+
+std::string_view ReplayConfigYaml() { return kReplayYaml; }
 
 std::string FlightConfigYaml(std::string_view estimator, bool real_time) {
-  std::string yaml(kYaml);
+  std::string yaml(FlightConfigYaml());
   const auto replace_value = [&yaml](const std::string& key, std::string_view value) {
     const size_t at = yaml.find(key);
     if (at == std::string::npos) throw std::logic_error("FlightConfigYaml: no key '" + key + "'");

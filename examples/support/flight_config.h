@@ -68,6 +68,9 @@ namespace spinner::examples {
 
 /// The defaults of the file comment's keys (Table III weights, the paper's N and dt).
 std::string_view FlightConfigYaml();
+/// The replay.* keys' defaults alone (part of FlightConfigYaml()), for a study without a flight
+/// stack (spinner-fcu-emulator).
+std::string_view ReplayConfigYaml();
 /// The same defaults with `estimator` as the default estimator ("state_sensor" or "lio"), and
 /// with real_time the NMPC's time limit at one period (max_solve_time_s 0: spinner-fly's) and the NMPC
 /// and the LIO in execution groups of their own (execution.*.latency: measured: worker threads).

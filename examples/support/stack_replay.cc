@@ -48,13 +48,13 @@ viewer::VehicleGeometry ReplayGeometry(const physics::SpinnerParams& vehicle, co
 
 StackReplay::StackReplay(const viewer::ReplayParams& params, const systems::Diagram& diagram,
                          const systems::Context& root, const diagrams::FlightStack& stack,
-                         std::vector<viewer::RecordSink*> sinks, bool has_truth)
-    : recorder_(params, std::move(sinks)), stack_(stack), has_truth_(has_truth) {
+                         std::vector<viewer::RecordSink*> sinks, bool read_lio)
+    : recorder_(params, std::move(sinks)), stack_(stack) {
   nmpc_ = &diagram.GetSubsystemContext(*stack.nmpc, root);
   estimate_ = &diagram.GetSubsystemContext(stack.estimate->get_system(), root);
   rpm_cmd_ = &diagram.GetSubsystemContext(stack.rpm_cmd->get_system(), root);
   source_ = &diagram.GetSubsystemContext(*stack.trajectory, root);
-  if (stack.lio != nullptr) lio_ = &diagram.GetSubsystemContext(*stack.lio, root);
+  if (stack.lio != nullptr && read_lio) lio_ = &diagram.GetSubsystemContext(*stack.lio, root);
   if (stack.onboard_map != nullptr) map_ = &diagram.GetSubsystemContext(*stack.onboard_map, root);
   if (stack.planner != nullptr) planner_ = &diagram.GetSubsystemContext(*stack.planner, root);
 }
@@ -90,7 +90,7 @@ void StackReplay::SamplePose(double t, const ReplayTruth* truth) {
   r.est_p = F(est.segment<3>(0));
   r.est_q = est.segment<4>(3).cast<float>();
   r.ref_p = F(stack_.trajectory->get_reference_output_port().Eval(*source_).head<3>());
-  if (truth != nullptr && has_truth_) {
+  if (truth != nullptr) {
     r.true_p = F(truth->p_W);
     const Eigen::Quaterniond q = truth->q_WB.normalized();
     r.true_q = Eigen::Vector4f(static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),

@@ -60,10 +60,12 @@ viewer::VehicleGeometry ReplayGeometry(const physics::SpinnerParams& vehicle, co
 class StackReplay {
  public:
   /// `stack` built in `diagram`, whose root context `root` must outlive this (as must the
-  /// sinks). @throws std::invalid_argument as viewer::ReplayRecorder.
+  /// sinks). read_lio false: no frames and no lio_map even with the LIO -- for a LIO that runs
+  /// on a worker thread (an execution group on the RealtimeExecutor), whose filter the
+  /// sampling thread must not read while the worker updates it. @throws
+  /// std::invalid_argument as viewer::ReplayRecorder.
   StackReplay(const viewer::ReplayParams& params, const systems::Diagram& diagram, const systems::Context& root,
-              const diagrams::FlightStack& stack, std::vector<viewer::RecordSink*> sinks,
-              bool has_truth = true);
+              const diagrams::FlightStack& stack, std::vector<viewer::RecordSink*> sinks, bool read_lio = true);
 
   /// The layers this stack records (poses, horizon, and frames and lio_map with the LIO,
   /// occupancy with the onboard map, plans with the planner), for the manifest.
@@ -85,7 +87,6 @@ class StackReplay {
 
   viewer::ReplayRecorder recorder_;
   const diagrams::FlightStack& stack_;
-  bool has_truth_;
   const systems::Context* nmpc_ = nullptr;
   const systems::Context* estimate_ = nullptr;
   const systems::Context* rpm_cmd_ = nullptr;

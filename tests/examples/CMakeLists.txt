@@ -34,7 +34,7 @@ add_dependencies(examples_fcu_emulator_test spinner-fcu-emulator)
 # Hardware in the loop: spinner-fly against spinner-fcu-emulator on loopback, in real
 # time -- RUN_SERIAL, so that no other test takes the cores the two processes need.
 spinner_test(NAME examples_fly_test RUN_SERIAL SOURCES fly_test.cc
-  DEPS nlohmann_json::nlohmann_json spinner_systems_hardware)
+  DEPS nlohmann_json::nlohmann_json spinner_systems_hardware spinner_viewer)
 target_compile_definitions(examples_fly_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_fly_test spinner-fly spinner-fcu-emulator spinner-gust)
 # Bad input to every study: exit status 2, one line naming the key and where it came from.

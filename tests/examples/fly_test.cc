@@ -27,6 +27,7 @@
 
 #include "spinner/systems/hardware/mavlink_link.h"
 #include "spinner/systems/hardware/udp_transport.h"
+#include "spinner/viewer/replay_records.h"
 #include "tests/test_utilities/child_process.h"
 #include "tests/test_utilities/run_study.h"
 
@@ -117,6 +118,7 @@ Truth ReadTruth(const std::filesystem::path& csv, double hover_end_s) {
 struct HilRun {
   nlohmann::json emulator, fly;
   std::filesystem::path emulator_csv;
+  std::filesystem::path emulator_dir, fly_dir;
   std::string fly_log;
   int fly_status = -2;
 };
@@ -180,6 +182,8 @@ HilRun FlyAgainstEmulator(const std::string& name, const std::vector<std::string
   if (std::filesystem::exists(emu_dir / "results.json")) run.emulator = ReadJson(emu_dir / "results.json");
   if (std::filesystem::exists(fly_dir / "results.json")) run.fly = ReadJson(fly_dir / "results.json");
   run.emulator_csv = emu_dir / "fcu_emulator.csv";
+  run.emulator_dir = emu_dir;
+  run.fly_dir = fly_dir;
   return run;
 }
 
@@ -267,6 +271,35 @@ TEST(FlyEmulatorTest, HoversFifteenSecondsInRealTimeAgreesWithTheSimulatorAndLan
   // more than 20 %, or 4 mm when 20 % of 1 cm is below that spread.
   EXPECT_LE(rms - sim_rms, std::max(0.2 * sim_rms, 0.004))
       << "hover RMS: HIL " << rms << " m, Simulator " << sim_rms << " m";
+  // The replays (docs/replay.md). spinner-fly's: what the stack knew (no truth), sampled on its
+  // loop thread; the emulator's: the truth.
+  {
+    const nlohmann::json m = ReadJson(run.fly_dir / "replay" / "manifest.json");
+    EXPECT_EQ(m.at("study"), "fly");
+    EXPECT_TRUE(m.at("layers").contains("horizon"));
+    EXPECT_FALSE(m.at("layers").contains("frames"));  // the LIO's filter is its worker's
+    const auto poses = ::spinner::viewer::ReadRecordFile((run.fly_dir / "replay" / "poses.bin").string());
+    EXPECT_EQ(m.at("layers").at("poses").at("records").get<std::size_t>(), poses.size());
+    EXPECT_GT(poses.size(), 1500u);  // 100 Hz over the 15 s hover and the landing
+    const auto mid = ::spinner::viewer::DecodePose(poses[poses.size() / 2].data(), poses[poses.size() / 2].size());
+    EXPECT_TRUE(std::isnan(mid.true_p.x()));
+    EXPECT_NEAR(mid.est_p.z(), 1.2f, 0.2f);
+    EXPECT_TRUE(mid.ref_p.allFinite());
+    EXPECT_GT(mid.rotor_rad_s.minCoeff(), 300.0f);
+    EXPECT_GT(m.at("layers").at("horizon").at("records").get<double>(), 200.0);
+    std::printf("HIL replay: spinner-fly's sampling on the loop thread median %.1f us, p99 %.1f us, max %.1f us\n",
+                run.fly.at("replay").at("sample_us").at("median").get<double>(),
+                run.fly.at("replay").at("sample_us").at("p99").get<double>(),
+                run.fly.at("replay").at("sample_us").at("max").get<double>());
+    const nlohmann::json e = ReadJson(run.emulator_dir / "replay" / "manifest.json");
+    EXPECT_EQ(e.at("study"), "fcu_emulator");
+    const auto truth_poses = ::spinner::viewer::ReadRecordFile((run.emulator_dir / "replay" / "poses.bin").string());
+    ASSERT_GT(truth_poses.size(), 700u);  // 50 Hz (csv_rate_hz)
+    const auto t = ::spinner::viewer::DecodePose(truth_poses[400].data(), truth_poses[400].size());
+    EXPECT_NEAR(t.true_p.z(), 1.2f, 0.1f);
+    EXPECT_TRUE(std::isnan(t.est_p.x()));
+    EXPECT_NEAR(t.true_q.norm(), 1.0f, 1e-5f);
+  }
 }
 
 // A 0.3 s silence of the emulator (a lagging FCU): shorter than flight.link_hold_s, flown
