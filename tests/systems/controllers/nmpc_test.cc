@@ -343,6 +343,32 @@ TEST(NmpcTest, NonFiniteStateIsRejectedAndTheOutputsStayFiniteAndBounded) {
   check_outputs(c);
 }
 
+// The horizon a viewer draws: the reference positions the last update planned against (node for
+// node the input's), beside the plan's predicted positions, which start at the state.
+TEST(NmpcTest, TheReferencePositionsAreTheLastUpdatesNodes) {
+  const NmpcParams p = TestParams();
+  const Nmpc nmpc(Vehicle(), p);
+  const double wz = SteadyYawRate(nmpc.model());
+  Simulator sim(nmpc);
+  Context& c = sim.get_mutable_context();
+  EXPECT_TRUE(nmpc.GetReferencePositions(c).empty());
+  EXPECT_TRUE(std::isnan(nmpc.GetPlanTime(c)));
+  planning::ReferenceHorizon h = HoverHorizon(p, Vector3d(0.0, 0.0, 1.0));
+  for (std::size_t k = 0; k < h.points.size(); ++k) h.points[k].position.x() = 0.01 * static_cast<double>(k);
+  nmpc.get_reference_input_port().FixValue(&c, h);
+  nmpc.get_disturbance_input_port().FixValue(&c, Vector3d::Zero());
+  const Vector3d start(0.05, 0.0, 1.0);
+  nmpc.get_state_input_port().FixValue(&c, HoverState(start, wz));
+  sim.AdvanceTo(0.015);  // updates at 0 and 0.01
+  const std::vector<Vector3d> refs = nmpc.GetReferencePositions(c);
+  ASSERT_EQ(refs.size(), static_cast<std::size_t>(p.horizon_stages) + 1);
+  for (std::size_t k = 0; k < refs.size(); ++k) EXPECT_EQ(refs[k], h.points[k].position) << "node " << k;
+  EXPECT_NEAR(nmpc.GetPlanTime(c), 0.01, 1e-12);
+  const auto plan = nmpc.GetPlannedStates(c);
+  ASSERT_EQ(plan.size(), refs.size());
+  EXPECT_LT((plan.front().head<3>() - start).norm(), 1e-9);
+}
+
 TEST(NmpcTest, AReferenceOfTheWrongSizeOrDtThrowsNamingBoth) {
   const NmpcParams p = TestParams();
   const Nmpc nmpc(Vehicle(), p);
