@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -63,37 +65,19 @@ double SurfaceError(const physics::Scene& scene, const Eigen::Vector3f& origin, 
   return hit ? std::abs(hit->distance_m - d.norm()) : NAN;
 }
 
-class ReplayTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    out_ = new fs::path(fs::temp_directory_path() / "spinner-replay-navigate");
-    fs::remove_all(*out_);
-    fs::create_directories(*out_);
-    status_ = ::spinner::testing::RunStudyBinary(
-        "spinner-navigate",
-        "--set scene.name=forest --set scene.seed=3 --set mission.forest_goals_xy_m=[20,30] "
-        "--set mission.max_time_s=6 --set replay.pose_rate_hz=50 --out " + out_->string(),
-        *out_ / "log.txt");
-  }
-  static void TearDownTestSuite() { delete out_; }
+// The run's output folder: one mission for all the checks, in a folder of this process's own (ctest
+// may run this binary's tests at once).
+fs::path* out_ = nullptr;
 
-  void SetUp() override { ASSERT_EQ(status_, 0) << ReadFile(*out_ / "log.txt"); }
+nlohmann::json Manifest() {
+  std::ifstream in(*out_ / "replay" / "manifest.json");
+  return nlohmann::json::parse(in);
+}
+std::vector<Bytes> Records(const std::string& layer) {
+  return ReadRecordFile((*out_ / "replay" / (layer + ".bin")).string());
+}
 
-  static nlohmann::json Manifest() {
-    std::ifstream in(*out_ / "replay" / "manifest.json");
-    return nlohmann::json::parse(in);
-  }
-  static std::vector<Bytes> Records(const std::string& layer) {
-    return ReadRecordFile((*out_ / "replay" / (layer + ".bin")).string());
-  }
-
-  static fs::path* out_;
-  static int status_;
-};
-fs::path* ReplayTest::out_ = nullptr;
-int ReplayTest::status_ = -1;
-
-TEST_F(ReplayTest, TheManifestCountsEveryLayerTheFlightHas) {
+void CheckManifestCountsEveryLayerTheFlightHas() {
   const nlohmann::json m = Manifest();
   EXPECT_EQ(m.at("format"), "spinner-replay");
   EXPECT_EQ(m.at("version"), 1);
@@ -113,7 +97,7 @@ TEST_F(ReplayTest, TheManifestCountsEveryLayerTheFlightHas) {
   EXPECT_EQ(m.at("layers").at("frames").at("point_budget"), 2000);
 }
 
-TEST_F(ReplayTest, PosesAreOnTheConfiguredGridAndTheirTruthIsTheCsvs) {
+void CheckPosesAreOnTheConfiguredGridAndTheirTruthIsTheCsvs() {
   const std::vector<Bytes> records = Records("poses");
   ASSERT_EQ(records.size(), 301u);  // 0 to 6 s at 50 Hz
   std::vector<PoseRecord> poses;
@@ -144,7 +128,7 @@ TEST_F(ReplayTest, PosesAreOnTheConfiguredGridAndTheirTruthIsTheCsvs) {
   EXPECT_LT(poses.back().rotor_rad_s.maxCoeff(), 3000.0f);
 }
 
-TEST_F(ReplayTest, DeskewedPointsLieOnTheScenesSurfacesRawOnesAreSmeared) {
+void CheckDeskewedPointsLieOnTheScenesSurfacesRawOnesAreSmeared() {
   // The mission's forest, from the run's own configuration.
   const study::Config config = study::Config::FromDefaults(ReadFile(*out_ / "effective_config.yaml"));
   study::Archive archive(config);
@@ -194,7 +178,7 @@ TEST_F(ReplayTest, DeskewedPointsLieOnTheScenesSurfacesRawOnesAreSmeared) {
   EXPECT_GT(raw_median, 5.0 * deskewed_median) << "deskewed " << deskewed_median;
 }
 
-TEST_F(ReplayTest, TheMapHorizonOccupancyAndPlansAreWhatTheFlightHad) {
+void CheckTheMapHorizonOccupancyAndPlansAreWhatTheFlightHad() {
   // The LIO map: the records add up to its size (no point leaves a 60 m map in 6 s).
   std::uint64_t added = 0, total = 0;
   double t_prev = -1.0;
@@ -237,8 +221,40 @@ TEST_F(ReplayTest, TheMapHorizonOccupancyAndPlansAreWhatTheFlightHad) {
   }
 }
 
+TEST(ReplayTest, AShortForestMissionsReplayIsItsTruth) {
+  fs::path out = fs::temp_directory_path() / ("spinner-replay-navigate-" + std::to_string(::getpid()));
+  out_ = &out;
+  fs::remove_all(out);
+  fs::create_directories(out);
+  ASSERT_EQ(::spinner::testing::RunStudyBinary(
+                "spinner-navigate",
+                "--set scene.name=forest --set scene.seed=3 --set mission.forest_goals_xy_m=[20,30] "
+                "--set mission.max_time_s=6 --set replay.pose_rate_hz=50 --out " + out.string(),
+                out / "log.txt"),
+            0)
+      << ReadFile(out / "log.txt");
+  {
+    SCOPED_TRACE("the manifest counts every layer the flight has");
+    CheckManifestCountsEveryLayerTheFlightHas();
+  }
+  {
+    SCOPED_TRACE("poses are on the configured grid and their truth is the CSV's");
+    CheckPosesAreOnTheConfiguredGridAndTheirTruthIsTheCsvs();
+  }
+  {
+    SCOPED_TRACE("de-skewed points lie on the scene's surfaces, raw ones are smeared");
+    CheckDeskewedPointsLieOnTheScenesSurfacesRawOnesAreSmeared();
+  }
+  {
+    SCOPED_TRACE("the map, horizon, occupancy and plans are what the flight had");
+    CheckTheMapHorizonOccupancyAndPlansAreWhatTheFlightHad();
+  }
+  if (!::testing::Test::HasFailure()) fs::remove_all(out);  // kept to look at otherwise
+  out_ = nullptr;
+}
+
 TEST(ReplayOffTest, ReplayEnabledFalseWritesNoReplay) {
-  const fs::path out = fs::temp_directory_path() / "spinner-replay-off";
+  const fs::path out = fs::temp_directory_path() / ("spinner-replay-off-" + std::to_string(::getpid()));
   fs::remove_all(out);
   fs::create_directories(out);
   ASSERT_EQ(::spinner::testing::RunStudyBinary(
