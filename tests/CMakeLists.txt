@@ -17,8 +17,8 @@ add_subdirectory(systems/planning)
 add_subdirectory(systems/estimators)
 add_subdirectory(systems/mapping)
 add_subdirectory(systems/hardware)
-add_subdirectory(optimization)
 add_subdirectory(viewer)
+add_subdirectory(optimization)
 add_subdirectory(fuzz)
 
 # The layering: no library includes examples/ or tests/, and every header a library includes
