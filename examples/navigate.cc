@@ -23,7 +23,8 @@
 // a clearing at x = 5 m to a goal 50 m east, in wind and turbulence; the goals are moved to the
 // nearest point 1 m clear of the true scene (the mission's designer may look; the vehicle never).
 // results.json: reached, collision, duration_s, path_length_m, min_clearance_m, ATE, replans,
-// braking stops, planner timing (plan_ms), map figures; goals are null where a run cannot
+// braking stops, planner timing (plan_ms), map figures, the wall time and of it the replay's
+// sampling (replay_wall_s); goals are null where a run cannot
 // assess them. study = spin_rates: the garage mission at each plate width, under spin_rates.<mm>.
 // study = campaign: examples/support/campaign.h.
 #include <algorithm>
@@ -349,6 +350,7 @@ void SetFlightResults(study::Results* r, const std::string& prefix, const Missio
     r->Set(prefix + "map_coverage.caught_voxels", f.map_coverage_caught_voxels());
   }
   r->Set(prefix + "wall_s", f.wall_s());
+  r->Set(prefix + "replay_wall_s", f.replay_wall_s());  // of wall_s: sampling the replay (0: off)
   const double flown = f.trace().t.empty() ? 0.0 : f.trace().t.back() - f.trace().t.front();
   r->Set(prefix + "real_time_factor", f.wall_s() > 0 ? std::optional<double>(flown / f.wall_s()) : std::nullopt);
 }

@@ -168,9 +168,11 @@ SimulatedFlight::SimulatedFlight(const FlightSetup& setup) : trajectory_(setup.t
 SimulatedFlight::~SimulatedFlight() = default;
 
 void SimulatedFlight::SampleReplay(double t) {
+  const double w0 = WallNow();
   const physics::SpinnerState x = TrueState();
   const ReplayTruth truth{x.p_W, x.q_WB, x.v_W, x.w_B, x.rotor_rpm};
   replay_->Sample(t, &truth);
+  replay_wall_s_ += WallNow() - w0;
 }
 
 const viewer::ReplayManifest* SimulatedFlight::replay_manifest() const { return replay_manifest_; }

@@ -198,6 +198,9 @@ class SimulatedFlight {
   double trim_yaw_rate_rad_s() const { return trim_yaw_rate_; }
   /// The replay's manifest once Finish() wrote it (null without a replay, or before).
   const viewer::ReplayManifest* replay_manifest() const;
+  /// The wall time spent sampling the replay (StackReplay::Sample, the encoding and the hand-over
+  /// to the writer's thread) so far, s; 0 without a replay.
+  double replay_wall_s() const { return replay_wall_s_; }
   /// Wall time from the end of construction to Finish() (or now).
   double wall_s() const;
 
@@ -241,6 +244,7 @@ class SimulatedFlight {
   std::unique_ptr<viewer::ReplayWriter> replay_writer_;
   std::unique_ptr<StackReplay> replay_;
   const viewer::ReplayManifest* replay_manifest_ = nullptr;
+  double replay_wall_s_ = 0.0;
 };
 
 }  // namespace spinner::examples
