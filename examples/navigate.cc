@@ -23,7 +23,8 @@
 // a clearing at x = 5 m to a goal 50 m east, in wind and turbulence; the goals are moved to the
 // nearest point 1 m clear of the true scene (the mission's designer may look; the vehicle never).
 // results.json: reached, collision, duration_s, path_length_m, min_clearance_m, ATE, replans,
-// braking stops, planner timing (plan_ms), map figures; goals are null where a run cannot
+// braking stops, planner timing (plan_ms), map figures, the wall time and of it the replay's
+// sampling (replay_wall_s); goals are null where a run cannot
 // assess them. study = spin_rates: the garage mission at each plate width, under spin_rates.<mm>.
 // study = campaign: examples/support/campaign.h.
 #include <algorithm>
@@ -239,7 +240,8 @@ struct Mission {
 };
 
 Mission Fly(const NavigateConfig& c, const World& world, examples::FlightParams flight, std::uint64_t seed,
-            const std::string& label, const std::string& ply_path, bool progress) {
+            const std::string& label, const std::string& ply_path, bool progress,
+            const std::filesystem::path& replay_dir = {}) {
   std::shared_ptr<const systems::planning::Trajectory> trajectory;
   double end = 0;
   if (c.onboard()) {
@@ -260,6 +262,8 @@ Mission Fly(const NavigateConfig& c, const World& world, examples::FlightParams 
   setup.scene = &world.built.scene;
   setup.integrator = c.integrator;
   setup.progress = {label, end, progress};
+  setup.replay_dir = replay_dir;
+  setup.replay_study = "navigate";
   Mission m{std::make_unique<examples::SimulatedFlight>(setup)};
   m.flight->EnableMapCoverage(world.built.scene);  // the judge's; nothing without the onboard map
   const Eigen::Vector3d last = world.goals.col(world.goals.cols() - 1);
@@ -346,6 +350,7 @@ void SetFlightResults(study::Results* r, const std::string& prefix, const Missio
     r->Set(prefix + "map_coverage.caught_voxels", f.map_coverage_caught_voxels());
   }
   r->Set(prefix + "wall_s", f.wall_s());
+  r->Set(prefix + "replay_wall_s", f.replay_wall_s());  // of wall_s: sampling the replay (0: off)
   const double flown = f.trace().t.empty() ? 0.0 : f.trace().t.back() - f.trace().t.front();
   r->Set(prefix + "real_time_factor", f.wall_s() > 0 ? std::optional<double>(flown / f.wall_s()) : std::nullopt);
 }
@@ -371,7 +376,7 @@ void Run(const study::StudyOptions& options, const NavigateConfig& c, study::Res
 
   if (c.study == "mission") {
     const Mission m = Fly(c, world, c.flight, options.seed(), scene, (options.out_dir() / "map.ply").string(),
-                          progress);
+                          progress, options.out_dir() / "replay");
     const examples::MissionOutcome& o = m.outcome;
     SetFlightResults(results, "", m, period_ms);
     // The goals are the whole mission's: a shortened run (max_time_s) assesses none (null).
@@ -420,7 +425,8 @@ void Run(const study::StudyOptions& options, const NavigateConfig& c, study::Res
       const examples::FlightParams plate = c.flight.ForVehicle(vehicle, options.config());  // its spin, its model
       const std::string key = std::to_string(static_cast<int>(std::lround(c.plates_mm[i]))) + "mm";
       const Mission m = Fly(c, world, plate, options.seed(), "plates " + key,
-                            (options.out_dir() / ("map_" + key + ".ply")).string(), progress);
+                            (options.out_dir() / ("map_" + key + ".ply")).string(), progress,
+                            i == 0 ? options.out_dir() / "replay" : std::filesystem::path());  // the first plate's
       SetFlightResults(results, "spin_rates." + key + ".", m, period_ms);
       if (i < c.paper_spins.size()) results->Set("spin_rates." + key + ".paper_spin_rate_rad_s", c.paper_spins[i]);
       examples::WriteMissionFiles(results, options.out_dir(), "_" + key, m.flight->trace(), m.outcome, m.lio.map);

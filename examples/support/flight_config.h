@@ -27,6 +27,8 @@
 ///            harmonics [n]; lidar_imu also time_offset_s
 ///     lidar: extrinsic_error_rad [3], extrinsic_error_m [3], self_returns,
 ///            self_return_arm_radius_m, self_return_blade_fraction, despun
+///   replay: enabled, pose_rate_hz, horizon_rate_hz, frame_points, map_period_s, plan_samples
+///          (viewer::ReplayParams; docs/replay.md)
 ///   execution:
 ///     nmpc, lio: latency (none | constant | measured | samples), latency_s, latency_scale,
 ///            latency_samples_ms [n], priority
@@ -66,6 +68,9 @@ namespace spinner::examples {
 
 /// The defaults of the file comment's keys (Table III weights, the paper's N and dt).
 std::string_view FlightConfigYaml();
+/// The replay.* keys' defaults alone (part of FlightConfigYaml()), for a study without a flight
+/// stack (spinner-fcu-emulator).
+std::string_view ReplayConfigYaml();
 /// The same defaults with `estimator` as the default estimator ("state_sensor" or "lio"), and
 /// with real_time the NMPC's time limit at one period (max_solve_time_s 0: spinner-fly's) and the NMPC
 /// and the LIO in execution groups of their own (execution.*.latency: measured: worker threads).

@@ -34,7 +34,7 @@ add_dependencies(examples_fcu_emulator_test spinner-fcu-emulator)
 # Hardware in the loop: spinner-fly against spinner-fcu-emulator on loopback, in real
 # time -- RUN_SERIAL, so that no other test takes the cores the two processes need.
 spinner_test(NAME examples_fly_test RUN_SERIAL SOURCES fly_test.cc
-  DEPS nlohmann_json::nlohmann_json spinner_systems_hardware)
+  DEPS nlohmann_json::nlohmann_json spinner_systems_hardware spinner_viewer)
 target_compile_definitions(examples_fly_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 add_dependencies(examples_fly_test spinner-fly spinner-fcu-emulator spinner-gust)
 # Bad input to every study: exit status 2, one line naming the key and where it came from.
@@ -49,3 +49,9 @@ add_test(NAME examples_downstream_install_and_build
           -DCXX=${CMAKE_CXX_COMPILER}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/downstream_test.cmake)
 set_tests_properties(examples_downstream_install_and_build PROPERTIES TIMEOUT 600)
+# A study's replay/ read back against its truth (spinner-navigate, a short forest mission).
+spinner_test(NAME examples_replay_test SOURCES replay_test.cc
+  DEPS nlohmann_json::nlohmann_json spinner_examples_support spinner_viewer spinner_study spinner_physics
+       spinner_deps_sundials_simbody)
+target_compile_definitions(examples_replay_test PRIVATE SPINNER_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_dependencies(examples_replay_test spinner-navigate)

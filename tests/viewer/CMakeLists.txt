@@ -18,3 +18,8 @@ spinner_test(NAME viewer_node_test SOURCES node_websocket_client_test.cc
 target_compile_definitions(viewer_node_test PRIVATE
   SPINNER_NODE_EXECUTABLE="${SPINNER_VIEWER_NODE_EXECUTABLE}"
   SPINNER_NODE_CLIENT_JS="${CMAKE_CURRENT_SOURCE_DIR}/node_client.js")
+
+# The replay's records, manifest, writer and recorder.
+spinner_test(NAME viewer_test
+  SOURCES replay_records_test.cc replay_writer_test.cc replay_recorder_test.cc
+  DEPS spinner_viewer nlohmann_json::nlohmann_json)
