@@ -51,6 +51,8 @@
 //     environment}, realtime.speed;
 //   replay/ (docs/replay.md; replay.enabled: false turns it off): the true poses, velocity, body
 //     rates and rotor speeds at csv_rate_hz (or replay.pose_rate_hz if lower), written after the run;
+//     with viewer.live_port set, the same poses live on ws://127.0.0.1:PORT/live as they are
+//     sampled (viewer.live.* counts what was sent and dropped);
 //   fcu_emulator.csv: the true state at csv_rate_hz (t, x, y, z, roll, pitch, tilt, yaw rate,
 //     error, rotor rpm, rpm_cmd, failsafe).
 // GCC 12 reports a false -Wmaybe-uninitialized for a string member of the config (in the
@@ -72,6 +74,8 @@
 #include "examples/support/spinner_config.h"
 #include "spinner/physics/scene_generators.h"
 #include "spinner/study/study_options.h"
+#include "spinner/viewer/live_stream_config.h"
+#include "spinner/viewer/replay_recorder.h"
 
 namespace spinner {
 namespace {
@@ -126,7 +130,8 @@ const study::StudySpec kSpec{
     "The simulated SPINNER (plant, FCU IMU, ESC telemetry, Mid-360 and its IMU in a scene) behind the wire protocols "
     "of the real drone: MAVLink 2 over UDP as the Kakute H7, Livox SDK2 over UDP as the Mid-360, in real time or in "
     "lockstep with the flyer's commands, for hardware-in-the-loop tests.",
-    std::string(physics::DefaultSpinnerYaml()) + kEmulatorYaml + std::string(examples::ReplayConfigYaml())};
+    std::string(physics::DefaultSpinnerYaml()) + kEmulatorYaml + std::string(examples::ReplayConfigYaml()) +
+        viewer::kLiveStreamConfigYaml};
 
 struct EmulatorConfig {
   physics::SpinnerParams vehicle;
@@ -136,6 +141,7 @@ struct EmulatorConfig {
   viewer::ReplayParams replay;
 
   void Serialize(study::Archive* a) {
+    viewer::CheckLiveStreamKey(a);
     examples::VisitSpinner(a, &vehicle);
     examples::EmulatorSettings& run = rig.run;
     a->Visit("scene", &scene, study::OneOf({"garage", "none"}));
@@ -217,6 +223,25 @@ void Run(const study::StudyOptions& options, const EmulatorConfig& c, study::Res
   std::fflush(stdout);
 
   examples::EmulatorRunner runner(rig.get(), c.rig.run);
+  // The live view (viewer.live_port): the truth's poses as they are sampled, at
+  // replay.pose_rate_hz (at most csv_rate_hz); Write() only copies (a full client ring drops).
+  std::unique_ptr<viewer::LiveStream> live;
+  std::unique_ptr<viewer::ReplayRecorder> live_recorder;
+  if (options.config().GetInt("viewer.live_port") != 0) {
+    viewer::ReplayManifest manifest;
+    manifest.study = "fcu_emulator";
+    manifest.vehicle = examples::ReplayGeometry(c.vehicle, systems::LidarParams{});
+    manifest.layers = {{viewer::Layer::kPoses}};
+    manifest.live = true;
+    live = viewer::MakeLiveStream(options.config(), viewer::FormatManifest(manifest));
+    viewer::ReplayParams live_params = c.replay;
+    live_params.enabled = true;
+    live_recorder = std::make_unique<viewer::ReplayRecorder>(live_params, std::vector<viewer::RecordSink*>{live.get()});
+    runner.set_on_sample([&live_recorder](const examples::TruthSample& x) {
+      live_recorder->RecordPose(examples::TruthPoseRecord(x));
+    });
+    std::fprintf(stderr, "spinner-fcu-emulator: live view on %s\n", live->url().c_str());
+  }
   if (runner.WaitForArming()) {
     if (c.rig.run.lockstep) {
       runner.RunLockstep();
@@ -225,6 +250,7 @@ void Run(const study::StudyOptions& options, const EmulatorConfig& c, study::Res
     }
   }
   runner.Finish(results, options.out_dir());
+  if (live != nullptr) viewer::SetLiveStreamResults(*live, results);
   // replay/: the truth's poses, written after the run.
   examples::WriteTruthReplay(options.out_dir() / "replay", c.replay, examples::ReplayGeometry(c.vehicle, systems::LidarParams{}),
                              runner.truth());

@@ -34,7 +34,9 @@
 // period), nmpc_solve_ms and nmpc_over_period (from a log of the NMPC's stats at twice its
 // rate), executor (event lateness p50/p99/max, deadline misses, overruns, environment), wire
 // counters (every input a block dropped: examples/support/hardware_log.h); CSV of the estimate,
-// commands and link health at flight.sample_period_s.
+// commands and link health at flight.sample_period_s; replay/ (docs/replay.md) and, with
+// viewer.live_port set, the same records live on ws://127.0.0.1:PORT/live (spinner-view --live;
+// viewer.live.* counts what was sent and dropped).
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -62,6 +64,7 @@
 #include "spinner/systems/hardware/flight_supervisor.h"
 #include "spinner/systems/hardware/link_watchdog.h"
 #include "spinner/systems/planning/hover_trajectory.h"
+#include "spinner/viewer/live_stream_config.h"
 #include "spinner/viewer/replay_writer.h"
 
 namespace spinner {
@@ -116,7 +119,8 @@ const study::StudySpec kSpec{
     "The hardware application: the flight stack (NMPC + INDI on the LIO) on the RealtimeExecutor, talking MAVLink "
     "to the flight controller and Livox SDK2 to the Mid-360 at the configured addresses (spinner-fcu-emulator stands "
     "in for both); hovers at flight.hover_position_m and records the same CSV and results.json as a simulated run.",
-    std::string(physics::DefaultSpinnerYaml()) + kFlyYaml + examples::FlightConfigYaml("lio", true)};
+    std::string(physics::DefaultSpinnerYaml()) + kFlyYaml + examples::FlightConfigYaml("lio", true) +
+        viewer::kLiveStreamConfigYaml};
 
 struct FlyConfig {
   examples::FlightParams flight;
@@ -127,6 +131,7 @@ struct FlyConfig {
   bool event_driven = true, realtime_priority = true, livox_control = true;
 
   void Serialize(study::Archive* a) {
+    viewer::CheckLiveStreamKey(a);
     flight.Serialize(a);
     a->Require("estimator", flight.lio(), "the hardware has no state sensor: fly on lio");
     a->Require("sensors.lidar.despun", !flight.lidar_despun, "the hardware's Mid-360 has no de-spun platform");
@@ -270,7 +275,8 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   // worker's). The wall time of each sample goes to results.json's replay.sample_us.
   std::unique_ptr<examples::StackReplay> replay;
   std::vector<double> replay_us;
-  if (c.flight.replay.enabled) {
+  const int live_port = options.config().GetInt("viewer.live_port");  // MakeLiveStream checks it
+  if (c.flight.replay.enabled || live_port != 0) {
     replay_us.reserve(static_cast<std::size_t>(std::min(longest_s * c.flight.replay.pose_rate_hz + 16, 1e6)));
     builder.AddNamedSystem<examples::ReplayTap>(
         "replay_tap", 1.0 / c.flight.replay.pose_rate_hz, 0.0, [&replay, &replay_us](double t) {
@@ -305,15 +311,30 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   systems::RealtimeExecutor executor(*diagram, eo);
   executor_ptr = &executor;
   std::unique_ptr<viewer::ReplayWriter> replay_writer;
-  if (c.flight.replay.enabled) {
+  // The live view (viewer.live_port, docs/replay.md "Live"): the same records, to every
+  // connected viewer; Write() only copies into each client's ring (a full one drops).
+  std::unique_ptr<viewer::LiveStream> live;
+  if (c.flight.replay.enabled || live_port != 0) {
     replay = std::make_unique<examples::StackReplay>(c.flight.replay, *diagram, executor.get_context(), stack,
                                                      std::vector<viewer::RecordSink*>{}, /*read_lio=*/false);
     viewer::ReplayManifest manifest;
     manifest.study = "fly";
     manifest.vehicle = examples::ReplayGeometry(c.flight.vehicle, systems::LidarParams{});
     manifest.layers = replay->Layers();
-    replay_writer = std::make_unique<viewer::ReplayWriter>(options.out_dir() / "replay", manifest);
-    replay->recorder().AddSink(replay_writer.get());
+    if (c.flight.replay.enabled) {
+      replay_writer = std::make_unique<viewer::ReplayWriter>(options.out_dir() / "replay", manifest);
+      replay->recorder().AddSink(replay_writer.get());
+    }
+    if (live_port != 0) {
+      viewer::ReplayManifest live_manifest = manifest;
+      live_manifest.live = true;
+      live = viewer::MakeLiveStream(options.config(), viewer::FormatManifest(live_manifest));
+      replay->recorder().AddSink(live.get());
+      if (!options.quiet()) {
+        std::printf("spinner-fly: live view on %s (spinner-view --live %s)\n", live->url().c_str(), live->url().c_str());
+        std::fflush(stdout);
+      }
+    }
   }
   // Event-driven: an arriving FCU datagram runs the IMU source, INDI and the command at once.
   std::unique_ptr<examples::FcuFrameLoop> frame_loop;
@@ -328,12 +349,13 @@ void Run(const study::StudyOptions& options, const FlyConfig& c, study::Results*
   const auto wall0 = std::chrono::steady_clock::now();
   const systems::StopReason reason = executor.Run();
   frame_loop.reset();
-  if (replay_writer != nullptr) {
-    replay_writer->Finish();
+  if (live != nullptr) viewer::SetLiveStreamResults(*live, results);
+  if (replay != nullptr) {
     results->Set("replay.sample_us.median", replay_us.empty() ? std::nullopt : std::optional(study::Percentile(replay_us, 0.5)));
     results->Set("replay.sample_us.p99", replay_us.empty() ? std::nullopt : std::optional(study::Percentile(replay_us, 0.99)));
     results->Set("replay.sample_us.max", replay_us.empty() ? std::nullopt : std::optional(study::Percentile(replay_us, 1.0)));
   }
+  if (replay_writer != nullptr) replay_writer->Finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (reason == systems::StopReason::kDuration) {  // the backstop: no safe state was called
     for (int i = 0; i < 5; ++i) stops_sent += motors->SendStop(executor.get_context().get_time()) ? 1 : 0;

@@ -191,6 +191,7 @@ void EmulatorRunner::Sample() {
   const Eigen::VectorXd& status = rig_.source->get_status_output_port().Eval(*rig_.source_context);
   x.failsafe = status[hw::FcuActuatorSource::kFailsafe] != 0.0;
   log_.Add(x);
+  if (on_sample_) on_sample_(x);
   next_sample_ = static_cast<long long>(std::floor(x.t * e_.csv_rate_hz + 1e-6)) + 1;
 }
 

@@ -36,8 +36,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include <Eigen/Core>
 
@@ -136,6 +138,9 @@ class EmulatorRunner {
   void RunLockstep();
   /// The true state sampled so far (at csv_rate_hz).
   const TruthLog& truth() const { return log_; }
+  /// Called with each truth sample as it is taken, on the emulator's thread (the live view);
+  /// it must not block.
+  void set_on_sample(std::function<void(const TruthSample&)> on_sample) { on_sample_ = std::move(on_sample); }
   /// Sets the results' keys (see examples/fcu_emulator.cc) and writes out/fcu_emulator.csv.
   void Finish(study::Results* results, const std::filesystem::path& out);
   /// "duration", "signal", "command_silence" or "arm_timeout".
@@ -154,6 +159,7 @@ class EmulatorRunner {
   EmulatorRig& rig_;
   EmulatorSettings e_;
   TruthLog log_;
+  std::function<void(const TruthSample&)> on_sample_;
   RealtimePacer pacer_;
   RealtimeGrant grant_;
   std::string reason_ = "signal";

@@ -105,19 +105,21 @@ void WriteTruthReplay(const std::filesystem::path& dir, const viewer::ReplayPara
   manifest.layers = {{viewer::Layer::kPoses}};
   viewer::ReplayWriter writer(dir, manifest);
   viewer::ReplayRecorder recorder(params, {&writer});
-  constexpr double kRpmToRadS = 2.0 * 3.14159265358979323846 / 60.0;
-  for (const TruthSample& x : log.samples()) {
-    viewer::PoseRecord r;
-    r.t = x.t;
-    r.true_p = x.p_W.cast<float>();
-    const Eigen::Quaterniond q = x.q_WB.normalized();
-    r.true_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()).cast<float>();
-    r.v_W = x.v_W.cast<float>();
-    r.omega_B = x.w_B.cast<float>();
-    r.rotor_rad_s = (kRpmToRadS * x.rotor_rpm).cast<float>();
-    recorder.RecordPose(r);
-  }
+  for (const TruthSample& x : log.samples()) recorder.RecordPose(TruthPoseRecord(x));
   writer.Finish();
+}
+
+viewer::PoseRecord TruthPoseRecord(const TruthSample& x) {
+  constexpr double kRpmToRadS = 2.0 * 3.14159265358979323846 / 60.0;
+  viewer::PoseRecord r;
+  r.t = x.t;
+  r.true_p = x.p_W.cast<float>();
+  const Eigen::Quaterniond q = x.q_WB.normalized();
+  r.true_q = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()).cast<float>();
+  r.v_W = x.v_W.cast<float>();
+  r.omega_B = x.w_B.cast<float>();
+  r.rotor_rad_s = (kRpmToRadS * x.rotor_rpm).cast<float>();
+  return r;
 }
 
 }  // namespace spinner::examples

@@ -63,6 +63,9 @@ class TruthLog {
   std::vector<TruthSample> samples_;
 };
 
+/// A truth sample as the replay's pose record (truth only; the rotor speeds in rad/s).
+viewer::PoseRecord TruthPoseRecord(const TruthSample& sample);
+
 /// The emulator's replay (docs/replay.md) at `dir`: the poses layer alone, from the truth log
 /// after the run (no file I/O while it flies) -- the true pose, velocity, body rates and rotor
 /// speeds, no estimate or reference (NaN); at params.pose_rate_hz or the log's rate

@@ -16,14 +16,19 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <cstring>
 #include <vector>
 
 #include <chrono>
 #include <thread>
 
 #include <signal.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -32,6 +37,7 @@
 #include "spinner/viewer/replay_records.h"
 #include "tests/test_utilities/child_process.h"
 #include "tests/test_utilities/run_study.h"
+#include "tests/viewer/ws_test_client.h"
 
 namespace spinner {
 namespace {
@@ -412,6 +418,115 @@ TEST(FlyEmulatorTest, ASignalLandsBeforeTheMotorsStop) {
   const Truth truth = ReadTruth(run.emulator_csv, start_s - 0.05);
   EXPECT_LE(truth.hover_rms_m, 0.05);
   ExpectLanded(truth, run.fly_log);
+}
+
+/// A TCP port that was free a moment ago (for a live view's server).
+int FreeTcpPort() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  int port = 0;
+  socklen_t length = sizeof(a);
+  if (fd >= 0 && ::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof(a)) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &length) == 0) {
+    port = ntohs(a.sin_port);
+  }
+  if (fd >= 0) ::close(fd);
+  return port;
+}
+
+/// What a viewer saw of a live stream: the manifest, then the pose records (docs/replay.md:
+/// f64 t at 0, f32 true_p at 8, est_p at 36, after the 4-byte layer header).
+struct LiveSeen {
+  nlohmann::json manifest;
+  std::vector<double> t;
+  std::vector<Eigen::Vector3d> true_p, est_p;
+  int horizons = 0, others = 0;  ///< horizon records (layer 2), records of any other layer
+};
+LiveSeen WatchLive(int port, double seconds) {
+  LiveSeen seen;
+  ::spinner::viewer::testing::WsTestClient client(port);
+  if (!client.Handshake("/live")) return seen;
+  const auto first = client.ReadFrame(5.0);
+  if (!first || first->opcode != 1) return seen;
+  seen.manifest = nlohmann::json::parse(first->text());
+  const auto t0 = std::chrono::steady_clock::now();
+  while (::spinner::testing::SecondsSince(t0) < seconds) {
+    const auto f = client.ReadFrame(1.0);
+    if (!f) break;
+    if (f->opcode != 2 || f->payload.size() < 12) continue;
+    if (f->payload[0] == 2) ++seen.horizons;
+    if (f->payload[0] != 1 || f->payload.size() != 4 + 112) {
+      if (f->payload[0] != 2) ++seen.others;
+      continue;
+    }
+    const std::uint8_t* r = f->payload.data() + 4;
+    double t = 0;
+    float p[3], e[3];
+    std::memcpy(&t, r, 8);
+    std::memcpy(p, r + 8, 12);
+    std::memcpy(e, r + 36, 12);
+    seen.t.push_back(t);
+    seen.true_p.emplace_back(p[0], p[1], p[2]);
+    seen.est_p.emplace_back(e[0], e[1], e[2]);
+  }
+  client.Close();
+  return seen;
+}
+
+// The live view (viewer.live_port): a viewer connected to spinner-fly and one connected to the
+// emulator mid-flight get the manifest, then the pose records as they are taken -- the flyer's
+// estimate and the emulator's truth, both at the hover point, in increasing time -- and the
+// flight is as good as without them.
+TEST(FlyEmulatorTest, BothStreamTheFlightLiveToAViewer) {
+  const int fly_port = FreeTcpPort(), emulator_port = FreeTcpPort();
+  ASSERT_GT(fly_port, 0);
+  ASSERT_GT(emulator_port, 0);
+  LiveSeen fly_seen, emulator_seen;
+  const auto during = [&](const std::string&, int, int) {
+    std::thread emulator_viewer([&] { emulator_seen = WatchLive(emulator_port, 3.0); });
+    fly_seen = WatchLive(fly_port, 3.0);
+    emulator_viewer.join();
+  };
+  const HilRun run = FlyAgainstEmulator("spinner-hil-live", {"viewer.live_port=" + std::to_string(emulator_port)},
+                                        {"flight.duration_s=6", "viewer.live_port=" + std::to_string(fly_port)},
+                                        60.0, during);
+  ASSERT_EQ(run.fly_status, 0) << run.fly_log;
+  ASSERT_FALSE(run.fly.is_null()) << run.fly_log;
+  ASSERT_FALSE(run.emulator.is_null());
+  const Eigen::Vector3d hover(26.0, 7.5, 1.2);
+  for (const LiveSeen* seen : {&fly_seen, &emulator_seen}) {
+    ASSERT_TRUE(seen->manifest.is_object()) << run.fly_log;
+    EXPECT_EQ(seen->manifest.at("format").get<std::string>(), "spinner-replay");
+    EXPECT_TRUE(seen->manifest.at("live").get<bool>());
+    EXPECT_EQ(seen->others, 0);
+    // 3 s at 100 Hz (the flyer) and 50 Hz (the emulator's truth, its csv_rate_hz); a viewer
+    // is allowed to miss records, so at least half.
+    EXPECT_GE(seen->t.size(), 75u) << run.fly_log;
+    EXPECT_TRUE(std::is_sorted(seen->t.begin(), seen->t.end()));
+  }
+  EXPECT_EQ(fly_seen.manifest.at("study").get<std::string>(), "fly");
+  EXPECT_GE(fly_seen.horizons, 30) << "the NMPC's horizon at 20 Hz (replay.horizon_rate_hz)";
+  EXPECT_EQ(emulator_seen.horizons, 0);  // the emulator has the truth's poses only
+  EXPECT_EQ(emulator_seen.manifest.at("study").get<std::string>(), "fcu_emulator");
+  for (std::size_t i = 0; i < fly_seen.est_p.size(); ++i) {
+    EXPECT_TRUE(std::isnan(fly_seen.true_p[i].x()));  // the flyer has no truth
+    EXPECT_LT((fly_seen.est_p[i] - hover).norm(), 0.3) << "t = " << fly_seen.t[i];
+  }
+  for (std::size_t i = 0; i < emulator_seen.true_p.size(); ++i) {
+    EXPECT_TRUE(std::isnan(emulator_seen.est_p[i].x()));  // the emulator has no estimate
+    EXPECT_LT((emulator_seen.true_p[i] - hover).norm(), 0.3) << "t = " << emulator_seen.t[i];
+  }
+  // What the flyer says it sent covers what the viewer read, and it dropped nothing for a
+  // viewer that kept up.
+  EXPECT_GE(run.fly.at("viewer").at("live").at("records_sent").get<double>(),
+            static_cast<double>(fly_seen.t.size()));
+  EXPECT_EQ(run.fly.at("viewer").at("live").at("dropped").at("queue_full").get<double>(), 0.0);
+  EXPECT_GE(run.emulator.at("viewer").at("live").at("records_sent").get<double>(),
+            static_cast<double>(emulator_seen.t.size()));
+  EXPECT_EQ(run.fly.at("stop_reason").get<std::string>(), "landed") << run.fly_log;
+  ExpectLanded(ReadTruth(run.emulator_csv, 5.9), run.fly_log);
 }
 
 // No FCU: a socket that listens and never answers. spinner-fly exits with an error naming the

@@ -5,8 +5,9 @@
 //     node tools/viewer/screenshot.js --spinner-view build/bin/spinner-view --study DIR [--t T]
 //          [--out docs/figures]
 //
-//   viewer_replay.png   the whole page at time T (default: 40 % through the flight): the vehicle,
-//                       the paths, the map, the occupancy, the plan, the horizon, the plots
+//   viewer_replay.png   the whole page at time T (default: 40 % through the flight), the camera
+//                       behind and above the vehicle, the occupancy hidden: the vehicle,
+//                       the paths, the map, the frame, the plan, the horizon, the plots
 //   viewer_deskew.png   one LiDAR frame at T from above, raw (left) and de-skewed (right),
 //                       the map and the occupancy hidden; the two halves joined by the browser's canvas
 'use strict';
@@ -33,18 +34,25 @@ async function main() {
     if (error) throw new Error(error);
     const [t0, t1] = await page.evaluate(() => spinnerViewer.span());
     const t = a.t !== undefined ? Number(a.t) : t0 + 0.4 * (t1 - t0);
-    await page.evaluate((x) => {
+    // The camera about the vehicle where it is at t (behind it, above, looking down at it).
+    const p = await page.evaluate((x) => {
       spinnerViewer.setTime(x);
-      spinnerViewer.lookAt([-8, -12, 11], [0, 0, 0.5]);
+      return spinnerViewer.vehiclePose().p;
     }, t);
+    // The occupancy voxels (the ground's among them) would hide the rest: the map's points show
+    // the same surfaces.
+    await page.evaluate((q) => {
+      spinnerViewer.setVisible('occupancy', false);
+      spinnerViewer.lookAt([q[0] - 5, q[1] - 7, q[2] + 5], [q[0] + 1, q[1] + 1.5, q[2] - 0.5]);
+    }, p);
     const overview = path.join(a.out, 'viewer_replay.png');
     await page.screenshot({path: overview});
     // From above, the LiDAR frame alone (the map and the occupancy hidden): the walls it hits.
     await page.evaluate(() => {
       for (const n of ['occupancy', 'lio_map']) spinnerViewer.setVisible(n, false);
       for (const id of ['plots']) document.getElementById(id).style.visibility = 'hidden';
-      spinnerViewer.lookAt([0, -0.01, 15], [0, 0, 0]);
     });
+    await page.evaluate((q) => spinnerViewer.lookAt([q[0], q[1] - 0.01, q[2] + 15], [q[0], q[1], q[2]]), p);
     const halves = [];
     for (const on of [false, true]) {
       await page.evaluate((x) => spinnerViewer.setDeskew(x), on);

@@ -29,6 +29,14 @@ add_test(NAME viewer_make_replay
   COMMAND ${SPINNER_NODE_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/viewer/test/make_replay.js ${study} --seconds 6)
 set_tests_properties(viewer_make_replay PROPERTIES FIXTURES_SETUP viewer_replay TIMEOUT 120)
 
+# A real flight's replay too: a 6 s forest mission of spinner-navigate (every layer: poses,
+# horizon, raw and de-skewed frames, LIO map, occupancy, plans), written by viewer/'s C++ writer.
+set(navigate_study ${CMAKE_CURRENT_BINARY_DIR}/navigate_study)
+add_test(NAME viewer_navigate_replay
+  COMMAND ${CMAKE_BINARY_DIR}/bin/spinner-navigate --quiet --set scene.name=forest --set scene.seed=3
+          --set mission.forest_goals_xy_m=[20,30] --set mission.max_time_s=6 --out ${navigate_study})
+set_tests_properties(viewer_navigate_replay PROPERTIES FIXTURES_SETUP viewer_navigate TIMEOUT 300)
+
 set(spinner_view ${CMAKE_BINARY_DIR}/bin/spinner-view)
 add_test(NAME viewer_spinner_view_cli
   COMMAND ${SPINNER_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/spinner_view_cli_test.js
@@ -43,6 +51,12 @@ add_test(NAME viewer_live
   COMMAND ${SPINNER_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_live_test.js
           --spinner-view ${spinner_view} --study ${study})
 # One Chromium at a time: each is several processes on a 2-core machine.
+add_test(NAME viewer_page_navigate
+  COMMAND ${SPINNER_NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer_page_test.js
+          --spinner-view ${spinner_view} --study ${navigate_study} --work ${CMAKE_CURRENT_BINARY_DIR}/page_navigate)
+set_tests_properties(viewer_page_navigate PROPERTIES
+  FIXTURES_REQUIRED "viewer_node;viewer_navigate" ENVIRONMENT "${browser_env}" TIMEOUT 300
+  RESOURCE_LOCK chromium)
 set_tests_properties(viewer_page viewer_live PROPERTIES
   FIXTURES_REQUIRED "viewer_node;viewer_replay" ENVIRONMENT "${browser_env}" TIMEOUT 300
   RESOURCE_LOCK chromium)
