@@ -14,19 +14,12 @@
 #include <nlohmann/json.hpp>
 
 #include "spinner/viewer/live_stream.h"
+#include "tests/test_utilities/hex.h"
 
 namespace spinner::viewer {
 namespace {
 
-std::string Hex(const std::vector<std::uint8_t>& bytes) {
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (std::uint8_t b : bytes) {
-    out.push_back(digits[b >> 4]);
-    out.push_back(digits[b & 15]);
-  }
-  return out;
-}
+using ::spinner::testing::Hex;
 
 TEST(NodeWebSocketClientTest, ReceivesTheManifestAndRecordsAndClosesCleanly) {
   const std::string manifest = R"({"format": "spinner-replay", "version": 1, "live": true, "layers": {}})";

@@ -9,19 +9,12 @@
 
 #include "spinner/viewer/websocket_frame.h"
 #include "tests/viewer/ws_test_client.h"
+#include "tests/test_utilities/hex.h"
 
 namespace spinner::viewer {
 namespace {
 
-std::string Hex(const std::vector<std::uint8_t>& bytes) {
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (std::uint8_t b : bytes) {
-    out.push_back(digits[b >> 4]);
-    out.push_back(digits[b & 15]);
-  }
-  return out;
-}
+using ::spinner::testing::Hex;
 
 std::string Encode(const std::string& s) {
   return Base64Encode(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());

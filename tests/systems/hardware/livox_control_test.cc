@@ -17,17 +17,14 @@
 #include "spinner/systems/hardware/livox_sensor_control.h"
 #include "spinner/systems/hardware/udp_transport.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/hex.h"
 
 namespace spinner::systems::hardware {
 namespace {
 
-using Bytes = std::vector<std::uint8_t>;
+using ::spinner::testing::FromHex;
 
-Bytes FromHex(const std::string& hex) {
-  Bytes b;
-  for (std::size_t i = 0; i + 1 < hex.size(); i += 2) b.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
-  return b;
-}
+using Bytes = std::vector<std::uint8_t>;
 
 TEST(LivoxControlCodecTest, Crc16CheckValue) {
   const char* s = "123456789";

@@ -14,19 +14,14 @@
 #include "spinner/systems/hardware/mavlink_link.h"
 #include "spinner/systems/hardware/mavlink_messages.h"
 #include "tests/test_utilities/allocation_counter.h"
+#include "tests/test_utilities/hex.h"
 
 namespace spinner::systems::hardware {
 namespace {
 
-using Bytes = std::vector<std::uint8_t>;
+using ::spinner::testing::FromHex;
 
-Bytes FromHex(const std::string& hex) {
-  Bytes out;
-  for (std::size_t i = 0; i + 1 < hex.size(); i += 2) {
-    out.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
-  }
-  return out;
-}
+using Bytes = std::vector<std::uint8_t>;
 
 // An independent, bit-wise CRC-16/MCRF4XX (reflected 0x1021 = 0x8408, init 0xFFFF).
 std::uint16_t ReferenceCrc(const std::uint8_t* data, std::size_t size, std::uint16_t crc = 0xFFFF) {

@@ -35,30 +35,16 @@
 #include "spinner/systems/hardware/mavlink_crc.h"
 #include "spinner/systems/hardware/mavlink_frame.h"
 #include "spinner/systems/hardware/mavlink_messages.h"
+#include "tests/test_utilities/hex.h"
 
 namespace spinner::systems::hardware {
 namespace {
 
+using ::spinner::testing::Hex;
+using ::spinner::testing::FromHex;
+
 using Bytes = std::vector<std::uint8_t>;
 using nlohmann::json;
-
-std::string Hex(const Bytes& bytes) {
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (std::uint8_t b : bytes) {
-    out.push_back(digits[b >> 4]);
-    out.push_back(digits[b & 15]);
-  }
-  return out;
-}
-
-Bytes FromHex(const std::string& hex) {
-  Bytes out;
-  for (std::size_t i = 0; i + 1 < hex.size(); i += 2) {
-    out.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(i, 2), nullptr, 16)));
-  }
-  return out;
-}
 
 // ---------------------------------------------------------------------------------------------
 // Running the peer.
