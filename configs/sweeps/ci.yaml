@@ -6,6 +6,11 @@ set:
   study.trials: 1
   study.ablation: false
   study.laps: 1
+  # The table is compared bit for bit, so no figure may depend on the machine's load: the
+  # NMPC's solve-time limit (0.5 s by default, wall clock) made one case fall back once under
+  # MPI and not locally on a loaded machine. With 10 s only max_iterations (30) limits a solve.
+  controller.nmpc.max_solve_time_s: 10.0
+  replay.enabled: false   # four cases' replays are not what this sweep checks
 draws:
   count: 4
   seed: 14
