@@ -8,6 +8,7 @@
 #include <signal.h>
 #include <time.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -74,6 +75,29 @@ RealtimeExecutorOptions Quiet(double duration) {
   o.try_realtime_priority = false;  // keep CI runs ordinary processes
   o.lock_memory = false;
   return o;
+}
+
+// Counts its 200 Hz updates and raises SIGINT at the updates numbered in `at` (1 = the first).
+class SigintRaiser final : public LeafSystem {
+ public:
+  explicit SigintRaiser(std::vector<double> at) {
+    DeclareDiscreteState(Eigen::VectorXd::Zero(1));
+    DeclarePeriodicDiscreteUpdateEvent(0.005, 0.0, [at](const Context& c, DiscreteValues* d) {
+      const double k = c.get_discrete_state(0)[0] + 1;
+      d->get_mutable_vector(0)[0] = k;
+      if (std::find(at.begin(), at.end(), k) != at.end()) raise(SIGINT);
+    });
+  }
+};
+
+// Run() throws std::runtime_error with exactly `what`.
+void ExpectRunThrows(RealtimeExecutor* ex, const char* what) {
+  try {
+    ex->Run();
+    ADD_FAILURE() << "Run() returned; expected std::runtime_error \"" << what << "\"";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), what);
+  }
 }
 
 TEST(RealtimeExecutorTest, RefusesContinuousStateNamingTheLeaf) {
@@ -217,16 +241,7 @@ TEST(RealtimeExecutorTest, ExceptionInHandlerCallsSafeStateAndPropagates) {
     EXPECT_EQ(c.get_time(), 3 * 0.005);  // the time of the failing event
   };
   RealtimeExecutor ex(*diagram, o);
-  EXPECT_THROW(
-      {
-        try {
-          ex.Run();
-        } catch (const std::runtime_error& e) {
-          EXPECT_STREQ(e.what(), "sensor on fire");
-          throw;
-        }
-      },
-      std::runtime_error);
+  ExpectRunThrows(&ex, "sensor on fire");
   EXPECT_EQ(safe_calls, 1);
   EXPECT_EQ(seen, StopReason::kException);
   EXPECT_EQ(ex.stop_reason(), StopReason::kException);
@@ -234,18 +249,8 @@ TEST(RealtimeExecutorTest, ExceptionInHandlerCallsSafeStateAndPropagates) {
 }
 
 TEST(RealtimeExecutorTest, SigintStopsTheLoopAndCallsSafeState) {
-  class Raiser final : public LeafSystem {
-   public:
-    Raiser() {
-      DeclareDiscreteState(Eigen::VectorXd::Zero(1));
-      DeclarePeriodicDiscreteUpdateEvent(0.005, 0.0, [](const Context& c, DiscreteValues* d) {
-        d->get_mutable_vector(0)[0] = c.get_discrete_state(0)[0] + 1;
-        if (c.get_discrete_state(0)[0] == 9) raise(SIGINT);  // the 10th update
-      });
-    }
-  };
   DiagramBuilder builder;
-  builder.AddSystem<Raiser>();
+  builder.AddSystem<SigintRaiser>(std::vector<double>{10});  // at the 10th update
   auto diagram = builder.Build();
   RealtimeExecutorOptions o = Quiet(5.0);
   int safe_calls = 0;
@@ -279,19 +284,8 @@ TEST(RealtimeExecutorTest, SigintStopsTheLoopAndCallsSafeState) {
 // answered by running on, the second (at the 20th) stops: the loop sees both, in order, with
 // the context of their time, and only the stop calls the safe state.
 TEST(RealtimeExecutorTest, OnSignalDecidesWhetherASignalStops) {
-  class Raiser final : public LeafSystem {
-   public:
-    Raiser() {
-      DeclareDiscreteState(Eigen::VectorXd::Zero(1));
-      DeclarePeriodicDiscreteUpdateEvent(0.005, 0.0, [](const Context& c, DiscreteValues* d) {
-        const double k = c.get_discrete_state(0)[0] + 1;
-        d->get_mutable_vector(0)[0] = k;
-        if (k == 10 || k == 20) raise(SIGINT);
-      });
-    }
-  };
   DiagramBuilder builder;
-  const auto* raiser = builder.AddSystem<Raiser>();
+  const auto* raiser = builder.AddSystem<SigintRaiser>(std::vector<double>{10, 20});
   auto diagram = builder.Build();
   RealtimeExecutorOptions o = Quiet(5.0);
   int safe_calls = 0;
@@ -331,16 +325,7 @@ TEST(RealtimeExecutorTest, AThrowingOnSignalStopsWithItsException) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     raise(SIGTERM);
   });
-  EXPECT_THROW(
-      {
-        try {
-          ex.Run();
-        } catch (const std::runtime_error& e) {
-          EXPECT_STREQ(e.what(), "no landing site");
-          throw;
-        }
-      },
-      std::runtime_error);
+  ExpectRunThrows(&ex, "no landing site");
   t.join();
   EXPECT_EQ(seen, StopReason::kException);
 }

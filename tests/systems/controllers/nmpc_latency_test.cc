@@ -25,9 +25,12 @@
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/nmpc_model_plant.h"
 
 namespace spinner::systems {
 namespace {
+
+using ModelPlant = ::spinner::testing::NmpcModelPlant;  // the NMPC's model as the plant
 
 using Eigen::Vector3d;
 using S = vehicle::BodyState;
@@ -223,28 +226,6 @@ TEST(NmpcLatencyTest, ThePlanStartsFromThePredictedState) {
   S::QuaternionCoeffs(want).normalize();
   EXPECT_LT((plan2[0] - want).cwiseAbs().maxCoeff(), 1e-8) << "second plan's x_0";
 }
-
-// x' = NmpcModel::Dynamics(x, u): the controller's own prediction model as a plant.
-class ModelPlant final : public LeafSystem {
- public:
-  ModelPlant(const NmpcModel& model, const State13& x0) : model_(model) {
-    DeclareVectorInputPort("thrusts", 3);
-    DeclareContinuousState(x0, 0, 0, NmpcModel::NX);
-    DeclareVectorOutputPort("state", NmpcModel::NX, &ModelPlant::CalcState,
-                            OutputDependence::kStateOnly);
-  }
-
- private:
-  void DoCalcTimeDerivatives(const Context& context, ContinuousState* derivatives) const override {
-    const State13 x = context.get_continuous_state_vector();
-    const Vector3d u = get_input_port(0).Eval(context);
-    derivatives->get_mutable_vector() = model_.Dynamics<double>(x, u);
-  }
-  void CalcState(const Context& context, Eigen::VectorXd* y) const {
-    *y = context.get_continuous_state_vector();
-  }
-  NmpcModel model_;
-};
 
 // A pure delay of (D - 1/2) periods on a signal that changes once per period: samples its
 // input half a period after each change and outputs the sample taken D - 1 samples before.

@@ -29,9 +29,12 @@
 #include "spinner/systems/primitives/constant.h"
 #include "spinner/vehicle/body_state.h"
 #include "tests/test_utilities/expect_message.h"
+#include "tests/test_utilities/nmpc_model_plant.h"
 
 namespace spinner::systems {
 namespace {
+
+using ModelPlant = ::spinner::testing::NmpcModelPlant;  // the NMPC's model as the plant
 
 using Eigen::Vector3d;
 using Eigen::Vector4d;
@@ -84,28 +87,6 @@ planning::ReferenceHorizon HoverHorizon(const NmpcParams& p, const Vector3d& pos
   }
   return h;
 }
-
-// x' = NmpcModel::Dynamics(x, u): the controller's own prediction model as a plant.
-class ModelPlant final : public LeafSystem {
- public:
-  ModelPlant(const NmpcModel& model, const State13& x0) : model_(model) {
-    DeclareVectorInputPort("thrusts", 3);
-    DeclareContinuousState(x0, 0, 0, NmpcModel::NX);
-    DeclareVectorOutputPort("state", NmpcModel::NX, &ModelPlant::CalcState,
-                            OutputDependence::kStateOnly);
-  }
-
- private:
-  void DoCalcTimeDerivatives(const Context& context, ContinuousState* derivatives) const override {
-    const State13 x = context.get_continuous_state_vector();
-    const Vector3d u = get_input_port(0).Eval(context);
-    derivatives->get_mutable_vector() = model_.Dynamics<double>(x, u);
-  }
-  void CalcState(const Context& context, Eigen::VectorXd* y) const {
-    *y = context.get_continuous_state_vector();
-  }
-  NmpcModel model_;
-};
 
 Vector3d Stats3(const Eigen::VectorXd& stats) {
   return Vector3d(stats[NmpcStats::kSolves], stats[NmpcStats::kFailures], stats[NmpcStats::kStatus]);
